@@ -1,0 +1,52 @@
+# aptrack: `make report` builds report/report.html, `make test` runs the checks, `make lab` opens
+# the report notebook in JupyterLab. Each creates the environment it needs first.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BIN := $(CURDIR)/$(VENV)/bin
+STAMP := $(VENV)/.installed
+LAB := .venv-lab
+LABSTAMP := $(LAB)/.installed
+CONFIG ?= config/config.yaml
+CORES ?= all
+# Snakemake's shell rules find `python` on PATH: run everything with the venv first on it.
+RUN := PATH="$(BIN):$$PATH"
+PIP := --disable-pip-version-check --no-input --quiet
+
+.PHONY: report test lab venv clean
+
+report: $(STAMP)
+	$(RUN) snakemake --cores $(CORES) --config configfile=$(CONFIG)
+
+test: $(STAMP)
+	$(RUN) pytest
+	$(RUN) ruff check .
+	$(RUN) snakemake --lint
+
+venv: $(STAMP)
+
+# Rebuilt from nothing whenever the pinned requirements or the package metadata change.
+$(STAMP): environment.txt pyproject.toml
+	rm -rf $(VENV)
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install $(PIP) -r environment.txt
+	$(BIN)/pip install $(PIP) --no-deps -e .
+	touch $@
+
+# JupyterLab lives in its own environment: its jupyter-events dependency pulls jsonschema's
+# format extras, which slow every `snakemake.utils.validate` (so every pipeline start) in the
+# environment that has them. The lab runs the notebook on the pipeline's own kernel.
+$(LABSTAMP): environment-lab.txt $(STAMP)
+	rm -rf $(LAB)
+	$(PYTHON) -m venv $(LAB)
+	$(LAB)/bin/pip install $(PIP) -r environment-lab.txt
+	$(BIN)/python -m ipykernel install --prefix $(CURDIR)/$(LAB) --name aptrack \
+		--display-name "aptrack (.venv)"
+	touch $@
+
+lab: $(LABSTAMP)
+	$(BIN)/jupytext --sync notebooks/report.py
+	$(RUN) $(LAB)/bin/jupyter lab notebooks/report.ipynb
+
+clean:
+	rm -rf data/scenario.csv data/tracks data/*.csv figures report logs .snakemake

@@ -1,0 +1,120 @@
+"""aptrack pipeline: Cao & Guo (2015) replicated, from config/config.yaml to report/report.html.
+
+The config file is `config/config.yaml`, or another given as `--config configfile=PATH` (what
+`make report CONFIG=PATH` does). It is validated by aptrack first (one-line errors, no output
+written), then by snakemake.utils.validate against config/schema.yaml. Every rule is a one-line
+call of the package; the package modules a rule uses are inputs, so editing them reruns it, and
+the config sections it reads are params, so changing one reruns only the rules that read it.
+"""
+
+import sys
+from pathlib import Path
+
+from snakemake.utils import min_version, validate
+
+from aptrack import config as aptrack_config
+
+min_version("9.0")
+
+BASE = Path(workflow.basedir)
+CONFIGFILE = str(Path(config.pop("configfile", BASE / "config" / "config.yaml")).resolve())
+if config:
+    print(
+        f"config error: {sorted(config)[0]}: command-line overrides are not supported; "
+        "edit a copy of config/config.yaml and pass configfile=PATH",
+        file=sys.stderr,
+    )
+    sys.exit(2)
+try:
+    CFG = aptrack_config.load(CONFIGFILE)
+except aptrack_config.ConfigError as err:
+    print(err, file=sys.stderr)
+    sys.exit(2)
+validate(CFG, str(BASE / "config" / "schema.yaml"))
+ENV = "envs/aptrack.yaml"
+
+
+def code(*modules):
+    """The package files a rule runs: the CLI and config, plus the modules named."""
+    return [str(BASE / "src" / "aptrack" / m) for m in ("cli.py", "config.py", *modules)]
+
+
+def config_path(wildcards):
+    """The config file, a param rather than an input: a rule reruns when the sections it reads
+    change (its ``cfg`` param), not whenever any line of the file does."""
+    return CONFIGFILE
+
+
+def sections(*keys):
+    """The config sections a rule reads, as canonical JSON (a rerun trigger)."""
+    return aptrack_config.section_json(CFG, *keys)
+
+
+rule all:
+    default_target: True
+    input:
+        "report/report.html",
+
+
+rule scenario:
+    input:
+        code("scenario.py"),
+    output:
+        "data/scenario.csv",
+    params:
+        configfile=config_path,
+        cfg=sections("scenario"),
+    log:
+        "logs/scenario.log",
+    benchmark:
+        "logs/benchmarks/scenario.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack scenario --config {params.configfile:q} --out {output:q} > {log:q} 2>&1"
+
+
+rule fig3:
+    input:
+        code("scenario.py", "plots.py"),
+        scenario="data/scenario.csv",
+    output:
+        png="figures/fig3_trajectory.png",
+        svg="figures/fig3_trajectory.svg",
+    params:
+        configfile=config_path,
+        cfg=sections("scenario", "figures"),
+    log:
+        "logs/fig3.log",
+    benchmark:
+        "logs/benchmarks/fig3.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack fig3 --config {params.configfile:q} --scenario {input.scenario:q} --out {output.png:q}"
+        " > {log:q} 2>&1"
+
+
+rule report:
+    input:
+        code("report.py", "scenario.py"),
+        notebook=str(BASE / "notebooks" / "report.py"),
+        configfile=config_path,
+        paper=str(BASE / "data" / "paper" / "tab1.csv"),
+        scenario="data/scenario.csv",
+        fig3="figures/fig3_trajectory.png",
+    output:
+        html="report/report.html",
+        ipynb="report/report.ipynb",
+    params:
+        configfile=config_path,
+        cfg=aptrack_config.config_hash(CFG),
+    log:
+        "logs/report.log",
+    benchmark:
+        "logs/benchmarks/report.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack report --config {params.configfile:q} --notebook {input.notebook:q}"
+        " --out {output.html:q} --ipynb {output.ipynb:q} > {log:q} 2>&1"

@@ -1,0 +1,107 @@
+"""The command line the Snakefile calls: ``python -m aptrack <stage> --config FILE ...``.
+
+Every subcommand validates the whole config first, so a bad value stops the run with one line
+``config error: <key>: <problem>`` and exit status 2 before anything is written. Outputs are
+written to a temporary name and renamed into place, so an interrupted stage leaves no partial
+file behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+
+from . import config as config_mod
+
+
+@contextmanager
+def atomic_path(path: str | Path, suffix: str | None = None):
+    """Yield a temporary path beside ``path``; rename it to ``path`` only on success."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.name}.", suffix=suffix or path.suffix
+    )
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        # mkstemp creates the file private (0600); outputs are ordinary files.
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _cmd_validate(args: argparse.Namespace, cfg: dict) -> None:
+    print(f"{args.config}: valid (sha256 {config_mod.config_hash(cfg)[:12]})")
+
+
+def _cmd_scenario(args: argparse.Namespace, cfg: dict) -> None:
+    from . import scenario
+
+    scn = scenario.build(cfg["scenario"])
+    with atomic_path(args.out) as tmp:
+        scenario.save(scn, tmp)
+
+
+def _cmd_fig3(args: argparse.Namespace, cfg: dict) -> None:
+    from . import plots, scenario
+
+    scn = scenario.load(args.scenario, cfg["scenario"])
+    fig = plots.fig3_trajectory(scn)
+    stem = Path(args.out).with_suffix("")
+    tmp_stem = stem.with_name(f".{stem.name}.tmp")
+    written = plots.save(fig, tmp_stem, dpi=cfg["figures"]["dpi"])
+    for tmp in written:
+        os.replace(tmp, stem.with_suffix(tmp.suffix))
+
+
+def _cmd_report(args: argparse.Namespace, cfg: dict) -> None:
+    from . import report
+
+    report.render(args.notebook, args.out, config_path=args.config, ipynb=args.ipynb)
+
+
+COMMANDS: dict[str, tuple[Callable, str]] = {
+    "validate": (_cmd_validate, "check a config file and print its hash"),
+    "scenario": (_cmd_scenario, "sample the paper's maneuver (Sec. 3) to CSV"),
+    "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
+    "report": (_cmd_report, "execute the report notebook into self-contained HTML"),
+}
+
+
+def parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m aptrack``."""
+    p = argparse.ArgumentParser(prog="aptrack", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    for name, (_, help_text) in COMMANDS.items():
+        s = sub.add_parser(name, help=help_text)
+        s.add_argument("--config", default=str(config_mod.DEFAULT_CONFIG), help="config YAML")
+        if name == "scenario":
+            s.add_argument("--out", required=True, help="CSV to write")
+        if name == "fig3":
+            s.add_argument("--scenario", required=True, help="scenario CSV")
+            s.add_argument("--out", required=True, help="PNG to write (the SVG goes beside it)")
+        if name == "report":
+            s.add_argument("--notebook", required=True, help="jupytext percent notebook")
+            s.add_argument("--out", required=True, help="HTML to write")
+            s.add_argument("--ipynb", help="also keep the executed notebook here")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one subcommand; return the exit status (2 on a config error)."""
+    args = parser().parse_args(argv)
+    try:
+        cfg = config_mod.load(args.config)
+    except config_mod.ConfigError as err:
+        print(err, file=sys.stderr)
+        return 2
+    COMMANDS[args.command][0](args, cfg)
+    return 0

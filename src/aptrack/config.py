@@ -1,0 +1,228 @@
+"""The configuration: loading, validation, and the table of open choices.
+
+Every choice the paper leaves open lives in ``config/config.yaml`` with its reason as the comment
+on its line; ``config/schema.yaml`` (JSON Schema) states what values are allowed. Validation here
+runs before anything is computed or written, and turns every problem into one line
+``config error: <key>: <problem>``, raised as :class:`ConfigError`. Two checks JSON Schema cannot
+make are done by hand: non-finite numbers (YAML reads ``.nan`` and ``.inf`` as floats, and every
+bound compares false with NaN, so a schema lets NaN through) and the consistency between keys
+(segment durations adding up to the total, the total being a whole number of sampling periods).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from collections.abc import Mapping
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import jsonschema.exceptions
+import yaml
+
+REPO = Path(__file__).resolve().parents[2]
+DEFAULT_CONFIG = REPO / "config" / "config.yaml"
+SCHEMA = REPO / "config" / "schema.yaml"
+
+
+class ConfigError(ValueError):
+    """A configuration problem; ``str(err)`` is the one line shown to the user."""
+
+    def __init__(self, key: str, problem: str):
+        self.key, self.problem = key, problem
+        super().__init__(f"config error: {key}: {problem}")
+
+
+def _key(path: Any) -> str:
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "<root>"
+
+
+def _check_finite(node: Any, path: tuple = ()) -> None:
+    if isinstance(node, float) and not math.isfinite(node):
+        raise ConfigError(_key(path), f"non-finite number {node!r} is not allowed")
+    if isinstance(node, Mapping):
+        for k, v in node.items():
+            _check_finite(v, (*path, k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            _check_finite(v, (*path, i))
+
+
+@cache
+def schema() -> dict:
+    """The JSON Schema of the config, read from ``config/schema.yaml``."""
+    with open(SCHEMA) as fh:
+        return yaml.safe_load(fh)
+
+
+def _schema_error(err: jsonschema.exceptions.ValidationError) -> ConfigError:
+    path = list(err.absolute_path)
+    if err.validator == "additionalProperties":
+        extra = sorted(set(err.instance) - set(err.schema.get("properties", {})))
+        return ConfigError(_key([*path, extra[0]]), "unknown key")
+    if err.validator == "required":
+        missing = re.match(r"'([^']*)'", err.message)
+        name = missing.group(1) if missing else "?"
+        return ConfigError(_key([*path, name]), "required key is missing")
+    if err.validator == "not" and path:
+        return ConfigError(_key(path), f"{err.instance!r} is not allowed here")
+    message = err.message.replace("\n", " ")
+    if len(message) > 200:
+        message = message[:200] + "..."
+    return ConfigError(_key(path), message)
+
+
+def validate(cfg: Any) -> dict:
+    """Validate a resolved config (a mapping); return it or raise :class:`ConfigError`.
+
+    Parameters
+    ----------
+    cfg
+        The parsed config.
+
+    Returns
+    -------
+    dict
+        ``cfg`` itself, checked.
+
+    Raises
+    ------
+    ConfigError
+        On the first problem found, naming the offending key.
+    """
+    if not isinstance(cfg, Mapping):
+        raise ConfigError("<root>", f"expected a mapping of keys, got {type(cfg).__name__}")
+    _check_finite(cfg)
+    validator = jsonschema.Draft202012Validator(schema())
+    err = jsonschema.exceptions.best_match(validator.iter_errors(cfg))
+    if err is not None:
+        raise _schema_error(err)
+    _check_consistency(cfg)
+    return dict(cfg)
+
+
+def _check_consistency(cfg: Mapping[str, Any]) -> None:
+    scn = cfg["scenario"]
+    total = sum(float(s["duration_s"]) for s in scn["segments"])
+    if not math.isclose(total, scn["duration_s"], rel_tol=1e-9):
+        raise ConfigError(
+            "scenario.segments",
+            f"segment durations add up to {total:g} s, not scenario.duration_s = "
+            f"{scn['duration_s']:g} s",
+        )
+    steps = scn["duration_s"] / scn["h"]
+    if not math.isclose(steps, round(steps), rel_tol=1e-9) or round(steps) < 10:
+        raise ConfigError(
+            "scenario.h",
+            f"duration_s / h = {steps:g} must be a whole number of samples, at least 10",
+        )
+    if round(steps) > 10**8:
+        raise ConfigError("scenario.h", f"duration_s / h = {steps:g} samples is beyond 1e8")
+
+
+def load(path: str | Path = DEFAULT_CONFIG) -> dict:
+    """Read and validate a config file.
+
+    Parameters
+    ----------
+    path
+        A YAML file laid out as ``config/config.yaml``.
+
+    Returns
+    -------
+    dict
+        The validated config.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, empty, not YAML, or not a valid config.
+    """
+    path = Path(path)
+    name = str(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(name, f"cannot read the file ({exc.strerror})") from None
+    try:
+        cfg = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or "invalid YAML"
+        raise ConfigError(name, f"YAML syntax error{where}: {problem}") from None
+    if cfg is None:
+        raise ConfigError(name, "the file is empty")
+    return validate(cfg)
+
+
+def config_hash(cfg: Mapping[str, Any]) -> str:
+    """SHA-256 of the resolved config in canonical JSON (sorted keys), for provenance."""
+    canon = json.dumps(cfg, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(canon.encode()).hexdigest()
+
+
+def section_json(cfg: Mapping[str, Any], *keys: str) -> str:
+    """Canonical JSON of some top-level sections: what a pipeline stage depends on."""
+    return json.dumps({k: cfg[k] for k in keys}, sort_keys=True, separators=(",", ":"))
+
+
+def _get(cfg: Any, path: list) -> Any:
+    for part in path:
+        cfg = cfg[part]
+    return cfg
+
+
+_LINE = re.compile(r"^(?P<indent> *)(?P<dash>- )?(?P<body>[^#]*?)\s*(?:#\s?(?P<reason>.*))?$")
+
+
+def open_choices(cfg: Mapping[str, Any], path: str | Path = DEFAULT_CONFIG) -> list[dict]:
+    """The table of open choices: every commented key of the config file, its value and reason.
+
+    The reason is the comment on the key's line in ``path``; the value is taken from ``cfg``
+    (the resolved config), so the table shows what was run.
+
+    Returns
+    -------
+    list of dict
+        Rows with ``key``, ``value`` (as shown in YAML flow style) and ``reason``.
+    """
+    rows: list[dict] = []
+    stack: list[tuple[int, Any]] = []  # (indent, key) of the enclosing mappings
+    counters: dict[tuple, int] = {}
+    for raw in Path(path).read_text().splitlines():
+        m = _LINE.match(raw)
+        if not m or not (m["body"] or m["dash"]):
+            continue
+        indent = len(m["indent"])
+        while stack and stack[-1][0] >= indent:
+            stack.pop()
+        parents = [k for _, k in stack]
+        if m["dash"]:
+            # A list item belongs to the last key opened above it.
+            slot = tuple(parents)
+            counters[slot] = counters.get(slot, -1) + 1
+            keypath = [*parents, counters[slot]]
+        else:
+            key = m["body"].split(":", 1)[0].strip()
+            keypath = [*parents, key]
+            value_text = m["body"].split(":", 1)[1].strip() if ":" in m["body"] else ""
+            if not value_text:
+                stack.append((indent, key))
+        if m["reason"] is None:
+            continue
+        try:
+            value = _get(cfg, keypath)
+        except (KeyError, IndexError, TypeError):
+            continue
+        shown = yaml.safe_dump(value, default_flow_style=True, width=10**6).strip()
+        shown = shown.removesuffix("...").strip()
+        rows.append({"key": _key(keypath), "value": shown, "reason": m["reason"].strip()})
+    return rows

@@ -1,0 +1,98 @@
+"""The paper's figures, one function each: Fig. 3 (the trajectory).
+
+Each function draws what it is given and computes nothing of its own; the figures rule and the
+report notebook call the same functions. Figures are saved as PNG and SVG with fixed metadata so
+that a rebuild with the same inputs writes the same bytes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+
+from .scenario import Scenario
+
+# Reproducible SVG ids and no timestamps: figures rebuilt from the same data are identical.
+plt.rcParams["svg.hashsalt"] = "aptrack"
+SEGMENT_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#F0E442")
+
+
+def _mark_segments(ax, starts: Iterable[float]) -> None:
+    for s in list(starts)[1:]:
+        ax.axvline(s, color="0.6", lw=0.8, ls=":", zorder=0)
+
+
+def fig3_trajectory(scn: Scenario) -> Figure:
+    """Fig. 3: the spot's path on the wall, and the azimuth and elevation it produces.
+
+    Parameters
+    ----------
+    scn
+        The sampled scenario.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left: the path on the wall, one colour and label per segment, start and end marked.
+        Right: azimuth and elevation (eq. 15) against time, segment joins dotted.
+    """
+    fig = plt.figure(figsize=(11, 4.8), layout="constrained")
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.25, 1))
+    ax_wall = fig.add_subplot(grid[:, 0])
+    ax_az = fig.add_subplot(grid[0, 1])
+    ax_el = fig.add_subplot(grid[1, 1], sharex=ax_az)
+    for i, label in enumerate(scn.labels):
+        sel = scn.segment == i
+        # Include the next sample so the coloured pieces join without gaps.
+        idx = np.flatnonzero(sel)
+        if idx.size == 0:
+            continue
+        idx = np.append(idx, min(idx[-1] + 1, scn.t.size - 1))
+        colour = SEGMENT_COLOURS[i % len(SEGMENT_COLOURS)]
+        ax_wall.plot(scn.y[idx], scn.z[idx], color=colour, lw=2, label=f"{i + 1}: {label}")
+        mid = idx[idx.size // 2]
+        ax_wall.annotate(
+            str(i + 1),
+            (scn.y[mid], scn.z[mid]),
+            textcoords="offset points",
+            xytext=(6, 6),
+            color=colour,
+            fontweight="bold",
+        )
+        for ax, series in ((ax_az, scn.azimuth), (ax_el, scn.elevation)):
+            ax.plot(scn.t[idx], np.rad2deg(series[idx]), color=colour, lw=1.5)
+    ax_wall.plot(scn.y[0], scn.z[0], "o", color="k", ms=7, label="start")
+    ax_wall.plot(scn.y[-1], scn.z[-1], "s", color="k", ms=7, label="end")
+    ax_wall.set_aspect("equal", adjustable="datalim")
+    ax_wall.set_xlabel("y along the wall / m")
+    ax_wall.set_ylabel("z height / m")
+    ax_wall.set_title("spot on the wall")
+    ax_wall.grid(alpha=0.3)
+    ax_wall.legend(fontsize=8, loc="best")
+    for ax, name in ((ax_az, "azimuth A"), (ax_el, "elevation E")):
+        _mark_segments(ax, scn.segment_starts)
+        ax.set_ylabel(f"{name} / deg")
+        ax.grid(alpha=0.3)
+    ax_az.set_title("angles seen by the tracking system, eq. (15)")
+    ax_az.tick_params(labelbottom=False)
+    ax_el.set_xlabel("t / s")
+    return fig
+
+
+def save(fig: Figure, stem: str | Path, dpi: int = 150) -> list[Path]:
+    """Save ``fig`` as ``stem.png`` and ``stem.svg`` without timestamps; return the paths."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    paths = [stem.with_suffix(".png"), stem.with_suffix(".svg")]
+    fig.savefig(paths[0], dpi=dpi, metadata={"Software": None})
+    fig.savefig(paths[1], metadata={"Date": None, "Creator": None})
+    plt.close(fig)
+    return paths
