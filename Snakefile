@@ -1,12 +1,13 @@
 """aptrack pipeline: Cao & Guo (2015) replicated, from config/config.yaml to report/report.html.
 
 The config file is `config/config.yaml`, or another given as `--config configfile=PATH` (what
-`make report CONFIG=PATH` does). It is validated by aptrack first (one-line errors, no output
+`make report CONFIG=PATH` does); the jobs read it through $APTRACK_CONFIG. It is validated by aptrack first (one-line errors, no output
 written), then by snakemake.utils.validate against config/schema.yaml. Every rule is a one-line
 call of the package; the package modules a rule uses are inputs, so editing them reruns it, and
 the config sections it reads are params, so changing one reruns only the rules that read it.
 """
 
+import os
 import sys
 from pathlib import Path
 
@@ -31,18 +32,15 @@ except aptrack_config.ConfigError as err:
     print(err, file=sys.stderr)
     sys.exit(2)
 validate(CFG, str(BASE / "config" / "schema.yaml"))
+# The jobs find the config through the environment, not a param or an input: a rule reruns when
+# the sections it reads change (its ``cfg`` param), not when the file's path or another key does.
+os.environ["APTRACK_CONFIG"] = CONFIGFILE
 ENV = "envs/aptrack.yaml"
 
 
 def code(*modules):
     """The package files a rule runs: the CLI and config, plus the modules named."""
     return [str(BASE / "src" / "aptrack" / m) for m in ("cli.py", "config.py", *modules)]
-
-
-def config_path(wildcards):
-    """The config file, a param rather than an input: a rule reruns when the sections it reads
-    change (its ``cfg`` param), not whenever any line of the file does."""
-    return CONFIGFILE
 
 
 def sections(*keys):
@@ -62,7 +60,6 @@ rule scenario:
     output:
         "data/scenario.csv",
     params:
-        configfile=config_path,
         cfg=sections("scenario"),
     log:
         "logs/scenario.log",
@@ -71,7 +68,7 @@ rule scenario:
     conda:
         ENV
     shell:
-        "python -m aptrack scenario --config {params.configfile:q} --out {output:q} > {log:q} 2>&1"
+        "python -m aptrack scenario --out {output:q} > {log:q} 2>&1"
 
 
 rule fig3:
@@ -82,7 +79,6 @@ rule fig3:
         png="figures/fig3_trajectory.png",
         svg="figures/fig3_trajectory.svg",
     params:
-        configfile=config_path,
         cfg=sections("scenario", "figures"),
     log:
         "logs/fig3.log",
@@ -91,7 +87,7 @@ rule fig3:
     conda:
         ENV
     shell:
-        "python -m aptrack fig3 --config {params.configfile:q} --scenario {input.scenario:q} --out {output.png:q}"
+        "python -m aptrack fig3 --scenario {input.scenario:q} --out {output.png:q}"
         " > {log:q} 2>&1"
 
 
@@ -99,7 +95,6 @@ rule report:
     input:
         code("report.py", "scenario.py"),
         notebook=str(BASE / "notebooks" / "report.py"),
-        configfile=config_path,
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         scenario="data/scenario.csv",
         fig3="figures/fig3_trajectory.png",
@@ -107,7 +102,6 @@ rule report:
         html="report/report.html",
         ipynb="report/report.ipynb",
     params:
-        configfile=config_path,
         cfg=aptrack_config.config_hash(CFG),
     log:
         "logs/report.log",
@@ -116,5 +110,5 @@ rule report:
     conda:
         ENV
     shell:
-        "python -m aptrack report --config {params.configfile:q} --notebook {input.notebook:q}"
+        "python -m aptrack report --notebook {input.notebook:q}"
         " --out {output.html:q} --ipynb {output.ipynb:q} > {log:q} 2>&1"

@@ -82,7 +82,11 @@ def parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     for name, (_, help_text) in COMMANDS.items():
         s = sub.add_parser(name, help=help_text)
-        s.add_argument("--config", default=str(config_mod.DEFAULT_CONFIG), help="config YAML")
+        s.add_argument(
+            "--config",
+            default=os.environ.get("APTRACK_CONFIG", str(config_mod.DEFAULT_CONFIG)),
+            help="config YAML (default: $APTRACK_CONFIG, else config/config.yaml)",
+        )
         if name == "scenario":
             s.add_argument("--out", required=True, help="CSV to write")
         if name == "fig3":

@@ -174,27 +174,16 @@ def section_json(cfg: Mapping[str, Any], *keys: str) -> str:
     return json.dumps({k: cfg[k] for k in keys}, sort_keys=True, separators=(",", ":"))
 
 
-def _get(cfg: Any, path: list) -> Any:
-    for part in path:
-        cfg = cfg[part]
-    return cfg
-
-
 _LINE = re.compile(r"^(?P<indent> *)(?P<dash>- )?(?P<body>[^#]*?)\s*(?:#\s?(?P<reason>.*))?$")
 
 
-def open_choices(cfg: Mapping[str, Any], path: str | Path = DEFAULT_CONFIG) -> list[dict]:
-    """The table of open choices: every commented key of the config file, its value and reason.
+def reasons(path: str | Path = DEFAULT_CONFIG) -> dict[str, str]:
+    """The reason recorded for each key of a config file: the comment on the key's line.
 
-    The reason is the comment on the key's line in ``path``; the value is taken from ``cfg``
-    (the resolved config), so the table shows what was run.
-
-    Returns
-    -------
-    list of dict
-        Rows with ``key``, ``value`` (as shown in YAML flow style) and ``reason``.
+    Keys are dotted paths (``scenario.geometry.L_m``; list items as ``segments[0]``), in the
+    order of the file.
     """
-    rows: list[dict] = []
+    out: dict[str, str] = {}
     stack: list[tuple[int, Any]] = []  # (indent, key) of the enclosing mappings
     counters: dict[tuple, int] = {}
     for raw in Path(path).read_text().splitlines():
@@ -211,18 +200,42 @@ def open_choices(cfg: Mapping[str, Any], path: str | Path = DEFAULT_CONFIG) -> l
             counters[slot] = counters.get(slot, -1) + 1
             keypath = [*parents, counters[slot]]
         else:
-            key = m["body"].split(":", 1)[0].strip()
-            keypath = [*parents, key]
-            value_text = m["body"].split(":", 1)[1].strip() if ":" in m["body"] else ""
-            if not value_text:
-                stack.append((indent, key))
-        if m["reason"] is None:
-            continue
+            key, _, value_text = m["body"].partition(":")
+            keypath = [*parents, key.strip()]
+            if not value_text.strip():
+                stack.append((indent, key.strip()))
+        if m["reason"] is not None:
+            out[_key(keypath)] = m["reason"].strip()
+    return out
+
+
+def _lookup(cfg: Any, key: str) -> Any:
+    for part in re.findall(r"[^.\[\]]+|\[\d+\]", key):
+        cfg = cfg[int(part[1:-1])] if part.startswith("[") else cfg[part]
+    return cfg
+
+
+def open_choices(cfg: Mapping[str, Any], path: str | Path = DEFAULT_CONFIG) -> list[dict]:
+    """The table of open choices: every commented key, its value as run, and its reason.
+
+    The reason is the comment on the key's line in ``path``, or, for a key that file does not
+    comment (a config written by a program, say), in the default ``config/config.yaml``. The
+    value is taken from ``cfg``, the resolved config, so the table shows what was run.
+
+    Returns
+    -------
+    list of dict
+        Rows with ``key``, ``value`` (YAML flow style) and ``reason``.
+    """
+    why = reasons(DEFAULT_CONFIG)
+    if Path(path).resolve() != DEFAULT_CONFIG.resolve():
+        why.update(reasons(path))
+    rows = []
+    for key, reason in why.items():
         try:
-            value = _get(cfg, keypath)
+            value = _lookup(cfg, key)
         except (KeyError, IndexError, TypeError):
             continue
         shown = yaml.safe_dump(value, default_flow_style=True, width=10**6).strip()
-        shown = shown.removesuffix("...").strip()
-        rows.append({"key": _key(keypath), "value": shown, "reason": m["reason"].strip()})
+        rows.append({"key": key, "value": shown.removesuffix("...").strip(), "reason": reason})
     return rows

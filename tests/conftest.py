@@ -1,0 +1,36 @@
+"""Shared fixtures: the repository paths and small configs for end-to-end runs."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = REPO / "config" / "config.yaml"
+
+
+@pytest.fixture(scope="session")
+def default_config() -> dict:
+    with open(CONFIG) as fh:
+        return yaml.safe_load(fh)
+
+
+def tiny_config(base: dict) -> dict:
+    """The default config on a 12 s maneuver sampled at 10 Hz: the whole DAG in seconds."""
+    cfg = copy.deepcopy(base)
+    scn = cfg["scenario"]
+    scn["h"] = 0.1
+    for seg, dur in zip(scn["segments"], (3, 2, 3, 3, 1), strict=True):
+        seg["duration_s"] = dur
+    scn["duration_s"] = 12
+    return cfg
+
+
+@pytest.fixture
+def tiny_config_file(tmp_path, default_config) -> Path:
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(tiny_config(default_config), sort_keys=False))
+    return path

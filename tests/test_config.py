@@ -1,0 +1,182 @@
+"""Config validation: every bad value gives one line naming its key; the open-choices table."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aptrack import config
+
+# (description, mutation, key the error must name)
+BAD = [
+    ("negative h", lambda c: c["scenario"].__setitem__("h", -0.02), "scenario.h"),
+    ("zero h", lambda c: c["scenario"].__setitem__("h", 0), "scenario.h"),
+    ("h as string", lambda c: c["scenario"].__setitem__("h", "fast"), "scenario.h"),
+    ("h NaN", lambda c: c["scenario"].__setitem__("h", float("nan")), "scenario.h"),
+    ("h inf", lambda c: c["scenario"].__setitem__("h", float("inf")), "scenario.h"),
+    ("h not dividing duration", lambda c: c["scenario"].__setitem__("h", 0.07), "scenario.h"),
+    (
+        "negative duration",
+        lambda c: c["scenario"]["segments"][1].__setitem__("duration_s", -25),
+        "scenario.segments[1].duration_s",
+    ),
+    (
+        "zero duration",
+        lambda c: c["scenario"]["segments"][4].__setitem__("duration_s", 0),
+        "scenario.segments[4].duration_s",
+    ),
+    (
+        "durations not adding up",
+        lambda c: c["scenario"]["segments"][1].__setitem__("duration_s", 20),
+        "scenario.segments",
+    ),
+    ("unknown top-level key", lambda c: c.__setitem__("colour", "red"), "colour"),
+    (
+        "unknown nested key",
+        lambda c: c["scenario"]["geometry"].__setitem__("Z3_m", 1.0),
+        "scenario.geometry.Z3_m",
+    ),
+    (
+        "unknown segment kind",
+        lambda c: c["scenario"]["segments"][0].__setitem__("kind", "spiral"),
+        "scenario.segments[0].kind",
+    ),
+    (
+        "turn rate on a line",
+        lambda c: c["scenario"]["segments"][1].__setitem__("turn_rate_deg_s", 3),
+        "scenario.segments[1].turn_rate_deg_s",
+    ),
+    (
+        "circle with zero rate",
+        lambda c: c["scenario"]["segments"][0].__setitem__("turn_rate_deg_s", 0),
+        "scenario.segments[0].turn_rate_deg_s",
+    ),
+    ("missing section", lambda c: c.pop("measurement"), "measurement"),
+    (
+        "negative noise",
+        lambda c: c["measurement"].__setitem__("meas_std_mrad", -1),
+        "measurement.meas_std_mrad",
+    ),
+    ("L zero", lambda c: c["scenario"]["geometry"].__setitem__("L_m", 0), "scenario.geometry.L_m"),
+    (
+        "start of wrong length",
+        lambda c: c["scenario"].__setitem__("start_m", [1.0]),
+        "scenario.start_m",
+    ),
+    ("seed negative", lambda c: c.__setitem__("seed", -1), "seed"),
+    ("seed float", lambda c: c.__setitem__("seed", 1.5), "seed"),
+    (
+        "bool for a number",
+        lambda c: c["scenario"].__setitem__("speed_m_s", True),
+        "scenario.speed_m_s",
+    ),
+    ("dpi zero", lambda c: c["figures"].__setitem__("dpi", 0), "figures.dpi"),
+]
+
+
+def test_default_config_is_valid(default_config):
+    assert config.validate(copy.deepcopy(default_config)) == default_config
+    assert config.load(config.DEFAULT_CONFIG) == default_config
+
+
+@pytest.mark.parametrize(("what", "mutate", "key"), BAD, ids=[b[0] for b in BAD])
+def test_bad_values_name_their_key(default_config, what, mutate, key):
+    cfg = copy.deepcopy(default_config)
+    mutate(cfg)
+    with pytest.raises(config.ConfigError) as exc:
+        config.validate(cfg)
+    message = str(exc.value)
+    assert message.startswith(f"config error: {key}: "), message
+    assert "\n" not in message
+
+
+@pytest.mark.parametrize(
+    ("text", "problem"),
+    [
+        ("", "the file is empty"),
+        ("seed: [1, 2\n", "YAML syntax error at line"),
+        ("- 1\n- 2\n", "expected a mapping"),
+        ("seed: .nan\n", "non-finite"),
+    ],
+    ids=["empty", "yaml-syntax", "not-a-mapping", "yaml-nan"],
+)
+def test_bad_files(tmp_path, text, problem):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(config.ConfigError, match=problem):
+        config.load(path)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(config.ConfigError, match="cannot read the file"):
+        config.load(tmp_path / "nope.yaml")
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    path=st.sampled_from(
+        [
+            ("scenario", "h"),
+            ("scenario", "duration_s"),
+            ("scenario", "speed_m_s"),
+            ("scenario", "geometry", "L_m"),
+            ("measurement", "meas_std_mrad"),
+        ]
+    ),
+    value=st.one_of(
+        st.floats(max_value=0.0),
+        st.sampled_from([float("nan"), float("inf"), -float("inf")]),
+        st.text(max_size=5),
+        st.none(),
+        st.lists(st.integers(), max_size=2),
+    ),
+)
+def test_invalid_positive_numbers_are_rejected(default_config, path, value):
+    cfg = copy.deepcopy(default_config)
+    node = cfg
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = value
+    with pytest.raises(config.ConfigError) as exc:
+        config.validate(cfg)
+    assert str(exc.value).startswith("config error: ")
+    assert "\n" not in str(exc.value)
+
+
+def leaves(node, prefix=""):
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from leaves(v, f"{prefix}.{k}" if prefix else k)
+    else:
+        yield prefix
+
+
+def test_every_key_has_a_reason(default_config):
+    rows = config.open_choices(default_config)
+    keys = {r["key"] for r in rows}
+    assert all(r["reason"] for r in rows)
+    for leaf in leaves(default_config):
+        assert leaf in keys, f"{leaf} has no reason comment in config.yaml"
+    by_key = {r["key"]: r for r in rows}
+    assert by_key["scenario.h"]["value"] == "0.02"
+    assert "50 Hz" in by_key["scenario.h"]["reason"]
+    assert by_key["scenario.segments[4]"]["value"].startswith("{accel_m_s2: 0.2")
+
+
+def test_open_choices_show_resolved_values(default_config):
+    cfg = copy.deepcopy(default_config)
+    cfg["scenario"]["h"] = 0.01
+    by_key = {r["key"]: r for r in config.open_choices(cfg)}
+    assert by_key["scenario.h"]["value"] == "0.01"
+
+
+def test_hash_is_canonical(default_config):
+    shuffled = yaml.safe_load(yaml.safe_dump(default_config, sort_keys=True))
+    assert config.config_hash(shuffled) == config.config_hash(default_config)
+    changed = copy.deepcopy(default_config)
+    changed["seed"] += 1
+    assert config.config_hash(changed) != config.config_hash(default_config)

@@ -1,0 +1,223 @@
+"""The whole path, end to end: the CLI and the Snakefile on tiny configs in temporary folders."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import REPO
+
+pytestmark = pytest.mark.slow
+BIN = Path(sys.executable).parent
+ENV = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
+
+
+def run(args, cwd, check=False):
+    res = subprocess.run(args, cwd=cwd, env=ENV, capture_output=True, text=True, timeout=600)
+    if check and res.returncode != 0:
+        raise AssertionError(f"{args} failed:\n{res.stdout}\n{res.stderr}")
+    return res
+
+
+def snakemake(workdir, configfile, *extra):
+    return run(
+        [
+            "snakemake",
+            "-s",
+            str(REPO / "Snakefile"),
+            "-d",
+            str(workdir),
+            "--cores",
+            "2",
+            "--config",
+            f"configfile={configfile}",
+            *extra,
+        ],
+        cwd=workdir,
+    )
+
+
+def planned_rules(workdir, configfile):
+    """The rules a dry run would execute."""
+    res = snakemake(workdir, configfile, "-n")
+    assert res.returncode == 0, res.stderr
+    text = res.stdout + res.stderr
+    if "Nothing to be done" in text:
+        return set()
+    return set(re.findall(r"^rule (\w+):", text, flags=re.M)) - {"all"}
+
+
+def outputs(workdir):
+    return {
+        p.relative_to(workdir)
+        for d in ("data", "figures", "report")
+        for p in (workdir / d).rglob("*")
+        if p.is_file()
+    }
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """One pipeline run on the tiny config, shared by the checks below."""
+    from conftest import CONFIG, tiny_config
+
+    workdir = tmp_path_factory.mktemp("pipeline")
+    cfg = tiny_config(yaml.safe_load(CONFIG.read_text()))
+    configfile = workdir / "tiny.yaml"
+    configfile.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    res = snakemake(workdir, configfile)
+    assert res.returncode == 0, res.stdout + res.stderr
+    return workdir, configfile, cfg
+
+
+def test_report_contains_fig3(built):
+    workdir, _, _ = built
+    html = (workdir / "report" / "report.html").read_text()
+    assert "Fig. 3." in html
+    assert "data:image/png;base64," in html
+    assert "Tab. 1 of the paper" in html
+    assert "Open choices" in html and "scenario.h" in html
+    # Self-contained: nothing is loaded from the network.
+    assert not re.search(r"""(src|href)=["']https?://""", html)
+    assert not re.search(r"""import\(?\s*["']https?://""", html)
+    for name in ("fig3_trajectory.png", "fig3_trajectory.svg"):
+        assert (workdir / "figures" / name).stat().st_size > 1000
+    assert (workdir / "logs" / "benchmarks" / "scenario.tsv").exists()
+    assert not list((workdir / "data").glob("**/*.tsv"))
+
+
+def test_second_run_does_nothing(built):
+    workdir, configfile, _ = built
+    assert planned_rules(workdir, configfile) == set()
+
+
+def test_figure_setting_reruns_only_figures_and_report(built, tmp_path):
+    workdir, _, cfg = built
+    changed = {**cfg, "figures": {**cfg["figures"], "dpi": cfg["figures"]["dpi"] + 1}}
+    other = tmp_path / "dpi.yaml"
+    other.write_text(yaml.safe_dump(changed, sort_keys=False))
+    assert planned_rules(workdir, other) == {"fig3", "report"}
+
+
+def test_scenario_setting_reruns_downstream(built, tmp_path):
+    workdir, _, cfg = built
+    changed = {**cfg, "scenario": {**cfg["scenario"], "heading_deg": 10}}
+    other = tmp_path / "heading.yaml"
+    other.write_text(yaml.safe_dump(changed, sort_keys=False))
+    assert planned_rules(workdir, other) == {"scenario", "fig3", "report"}
+
+
+def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
+    # A copy of the workflow, so that its package files can be edited without touching the repo.
+    copy = tmp_path / "repo"
+    for part in ("Snakefile", "config", "notebooks", "src", "data/paper", "envs"):
+        src = REPO / part
+        if src.is_dir():
+            shutil.copytree(src, copy / part, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            (copy / part).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(src, copy / part)
+    work = tmp_path / "work"
+    work.mkdir()
+
+    def planned():
+        res = run(
+            [
+                "snakemake",
+                "-s",
+                str(copy / "Snakefile"),
+                "-d",
+                str(work),
+                "--cores",
+                "2",
+                "--config",
+                f"configfile={tiny_config_file}",
+                *("-n",),
+            ],
+            cwd=work,
+        )
+        text = res.stdout + res.stderr
+        return (
+            set()
+            if "Nothing to be done" in text
+            else set(re.findall(r"^rule (\w+):", text, flags=re.M)) - {"all"}
+        )
+
+    res = run(
+        [
+            "snakemake",
+            "-s",
+            str(copy / "Snakefile"),
+            "-d",
+            str(work),
+            "--cores",
+            "2",
+            "--config",
+            f"configfile={tiny_config_file}",
+        ],
+        cwd=work,
+    )
+    assert res.returncode == 0, res.stderr
+    assert planned() == set()
+    time.sleep(0.05)
+    with open(copy / "src" / "aptrack" / "plots.py", "a") as fh:
+        fh.write("# an edit\n")
+    assert planned() == {"fig3", "report"}
+    with open(copy / "src" / "aptrack" / "scenario.py", "a") as fh:
+        fh.write("# an edit\n")
+    assert planned() == {"scenario", "fig3", "report"}
+
+
+def test_cli_rebuild_is_byte_identical(built, tmp_path):
+    workdir, configfile, _ = built
+    out = tmp_path / "scenario.csv"
+    run(
+        [
+            sys.executable,
+            "-m",
+            "aptrack",
+            "scenario",
+            "--config",
+            str(configfile),
+            "--out",
+            str(out),
+        ],
+        tmp_path,
+        check=True,
+    )
+    assert out.read_bytes() == (workdir / "data" / "scenario.csv").read_bytes()
+
+
+BAD_CONFIGS = {
+    "negative-h": ("scenario:\n  h: 0.02", "scenario:\n  h: -0.02", "scenario.h"),
+    "unknown-key": ("seed:", "colour: red\nseed:", "colour"),
+    "string-number": ("L_m: 10.0", "L_m: ten", "scenario.geometry.L_m"),
+    "nan": ("meas_std_mrad: 0.2", "meas_std_mrad: .nan", "measurement.meas_std_mrad"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CONFIGS))
+def test_bad_config_stops_cli_and_snakefile(tmp_path, case):
+    old, new, key = BAD_CONFIGS[case]
+    text = (REPO / "config" / "config.yaml").read_text()
+    assert old in text
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace(old, new, 1))
+    cli = run(
+        [sys.executable, "-m", "aptrack", "scenario", "--config", str(bad), "--out", "data/s.csv"],
+        tmp_path,
+    )
+    smk = snakemake(tmp_path, bad)
+    for res in (cli, smk):
+        assert res.returncode != 0
+        lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+        assert lines == [lines[0]] and lines[0].startswith(f"config error: {key}: "), res.stderr
+        assert "Traceback" not in res.stderr + res.stdout
+    assert not any((tmp_path / d).exists() for d in ("data", "figures", "report"))
