@@ -35,6 +35,11 @@ validate(CFG, str(BASE / "config" / "schema.yaml"))
 # The jobs find the config through the environment, not a param or an input: a rule reruns when
 # the sections it reads change (its ``cfg`` param), not when the file's path or another key does.
 os.environ["APTRACK_CONFIG"] = CONFIGFILE
+
+
+envvars:
+    "APTRACK_CONFIG",
+
 ENV = "envs/aptrack.yaml"
 
 
@@ -48,10 +53,14 @@ def sections(*keys):
     return aptrack_config.section_json(CFG, *keys)
 
 
+VARIANTS = sorted(CFG["variants"])
+
+
 rule all:
     default_target: True
     input:
         "report/report.html",
+        expand("data/tracks/{variant}.npz", variant=VARIANTS),
 
 
 rule scenario:
@@ -69,6 +78,47 @@ rule scenario:
         ENV
     shell:
         "python -m aptrack scenario --out {output:q} > {log:q} 2>&1"
+
+
+rule measure:
+    input:
+        code("measure.py", "scenario.py", "store.py"),
+        scenario="data/scenario.csv",
+    output:
+        "data/measurements.npz",
+    params:
+        cfg=sections("seed", "measurement", "monte_carlo"),
+    log:
+        "logs/measure.log",
+    benchmark:
+        "logs/benchmarks/measure.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack measure --scenario {input.scenario:q} --out {output:q} > {log:q} 2>&1"
+
+
+rule track:
+    input:
+        code("trackers.py", "model.py", "identify.py", "particle.py", "measure.py", "store.py"),
+        measurements="data/measurements.npz",
+    output:
+        "data/tracks/{variant}.npz",
+    wildcard_constraints:
+        variant="|".join(VARIANTS),
+    params:
+        cfg=lambda w: aptrack_config.section_json(
+            {**CFG, "variant": CFG["variants"][w.variant]}, "seed", "scenario", "trackers", "variant"
+        ),
+    log:
+        "logs/track/{variant}.log",
+    benchmark:
+        "logs/benchmarks/track_{variant}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack track --variant {wildcards.variant} --measurements {input.measurements:q}"
+        " --out {output:q} > {log:q} 2>&1"
 
 
 rule fig3:

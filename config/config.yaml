@@ -24,5 +24,35 @@ scenario:
 measurement:
   meas_std_mrad: 0.2  # white Gaussian noise of the angle sensor per axis, mrad: a spot centroid good to a fifteenth of the 3 mrad FOV; the paper gives none
 
+trackers:  # shared by every tracker unless a variant overrides it; SI units (rad, s)
+  meas_std: 2.0e-4  # measurement noise std the trackers assume, rad: the sensor's own (measurement.meas_std_mrad), a tracker that knows its sensor
+  process_noise: 1.0e-4  # PSD q of the jerk noise n(t), rad^2/s^5, for every tracker: the acceleration of a white-jerk model wanders by sqrt(q t), 10 mrad/s^2 in 1 s, the order of the path's largest angular acceleration (17 mrad/s^2 when the last segment starts)
+  process_noise_model: held  # n(t) held over each step, entering like b (DESIGN.md; rank one, as the paper's eq. 3 discretises); exact = the full-rank white-noise integral (Kalman filters only)
+  prior_std: [2.0e-4, 0.05, 0.01]  # initial state std about (first measurement, 0, 0): angle as the sensor, rate 50 mrad/s and acceleration 10 mrad/s^2 (2.5x and 0.6x the path's largest), the hand-over from acquisition
+  n_particles: 1000  # particles of the PF: the usual order for a 3-state bootstrap filter; the count sweep shows what fewer or more do
+  resampling: systematic  # resampling scheme (systematic, stratified, residual, multinomial): systematic has the lowest variance of the cheap schemes
+  resample_threshold: 0.5  # resample when ESS < 0.5 N, the customary trigger (Doucet & Johansen; Chopin's particles)
+  forgetting: 0.99  # forgetting factor r of eq. (9): a memory of 1/(1-r) = 100 samples (2 s), shorter than every segment (5-30 s) and long enough to average the noise
+  alpha: 1.0  # alpha of eq. (9): scales every weight alike and cancels out of eq. (10)
+  identify_from: measurements  # what feeds eq. (5)-(6): the raw measured angles, the paper's "sequence dynamic observation X(k)"; filtered = the filter's own estimates
+  rls_prior: [0.0, 0.0]  # (a, b) before identification: the constant-acceleration model, the Kalman baseline's
+  rls_prior_std: [1.0, 0.01]  # prior std of (a, b), 1/s and rad/s^3: Singer time constants of order 1 s, jerk of order 10 mrad/s^3 (5x the path's largest); the RLS prior covariance follows from it and the sensor noise
+  rls_windup_factor: 1.0  # wind-up guard: no eigenvalue of the RLS covariance above this times the prior's largest (never less certain than before any data)
+  a_bounds: [-20.0, 0.0]  # the a that may set the transition, 1/s: a <= 0 (an acceleration growing exponentially is no platform's motion), a >= -20 (time constants of 50 ms and more); b follows a onto the bound
+  b_bounds: null  # bounds on b, rad/s^3: none
+  fixed_params: null  # (a, b) with identification switched off; null = identify (the rls_pf_fixed variant sets it)
+  kalman_params: [0.0, 0.0]  # (a, b) of the Kalman baseline: the constant-acceleration model, the usual third-order tracking filter
+  regularisation: 1.0  # regularised PF (Musso, Oudjane & Le Gland 2001): a Gaussian-kernel jitter after each resampling at this multiple of the optimal bandwidth; without it a process noise this small lets the resampled copies collapse and the PF diverge in the initial transient (0 = the plain bootstrap PF)
+  pf_process_noise: null  # the PF's own process noise PSD, rad^2/s^5; null = process_noise, the same model as the Kalman filter
+
+monte_carlo:
+  runs: 100  # independent measurement-noise realisations per tracker, every tracker on the same ones (paired): a 95% CI of about +-0.2 standard deviations
+
+variants:  # the trackers the pipeline runs: a method and overrides of the trackers section
+  rls_pf: {method: rls_pf}  # the paper's method: identified (a, b) driving a bootstrap particle filter
+  kalman: {method: kalman}  # the paper's baseline: a constant-acceleration Kalman filter
+  rls_kf: {method: rls_kf}  # the same identification driving a Kalman filter: what the particle filter adds
+  rls_pf_fixed: {method: rls_pf, fixed_params: [0.0, 0.0]}  # the paper's PF with identification off: what the identification adds
+
 figures:
   dpi: 150  # resolution of the PNG figures (the SVGs are vector)

@@ -2,8 +2,52 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: aptrack configuration (config/config.yaml). Non-finite numbers are rejected by aptrack.config before this schema is applied.
 type: object
 additionalProperties: false
-required: [seed, scenario, measurement, figures]
+required: [seed, scenario, measurement, trackers, monte_carlo, variants, figures]
 $defs:
+  pair:
+    type: array
+    items: {type: number}
+    minItems: 2
+    maxItems: 2
+  tracker_params:
+    type: object
+    properties:
+      meas_std: {$ref: "#/$defs/positive"}
+      process_noise: {type: number, minimum: 0}
+      process_noise_model: {enum: [held, exact]}
+      prior_std:
+        type: array
+        items: {$ref: "#/$defs/positive"}
+        minItems: 3
+        maxItems: 3
+      n_particles: {type: integer, minimum: 1, maximum: 10000000}
+      resampling: {enum: [systematic, stratified, residual, multinomial]}
+      resample_threshold: {type: number, exclusiveMinimum: 0, maximum: 1}
+      forgetting: {type: number, exclusiveMinimum: 0, maximum: 1}
+      alpha: {$ref: "#/$defs/positive"}
+      identify_from: {enum: [measurements, filtered]}
+      rls_prior: {$ref: "#/$defs/pair"}
+      rls_prior_std:
+        type: array
+        items: {$ref: "#/$defs/positive"}
+        minItems: 2
+        maxItems: 2
+      rls_windup_factor: {$ref: "#/$defs/positive"}
+      a_bounds: {$ref: "#/$defs/pair"}
+      b_bounds:
+        oneOf:
+          - {type: "null"}
+          - {$ref: "#/$defs/pair"}
+      fixed_params:
+        oneOf:
+          - {type: "null"}
+          - {$ref: "#/$defs/pair"}
+      kalman_params: {$ref: "#/$defs/pair"}
+      regularisation: {type: number, minimum: 0, maximum: 10}
+      pf_process_noise:
+        oneOf:
+          - {type: "null"}
+          - {type: number, minimum: 0}
   positive:
     type: number
     exclusiveMinimum: 0
@@ -77,6 +121,26 @@ properties:
     required: [meas_std_mrad]
     properties:
       meas_std_mrad: {$ref: "#/$defs/positive"}
+  trackers:
+    $ref: "#/$defs/tracker_params"
+    unevaluatedProperties: false
+    required: [meas_std, process_noise, process_noise_model, prior_std, n_particles, resampling, resample_threshold, forgetting, alpha, identify_from, rls_prior, rls_prior_std, rls_windup_factor, a_bounds, b_bounds, fixed_params, kalman_params, regularisation, pf_process_noise]
+  monte_carlo:
+    type: object
+    additionalProperties: false
+    required: [runs]
+    properties:
+      runs: {type: integer, minimum: 1, maximum: 100000}
+  variants:
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+    additionalProperties:
+      $ref: "#/$defs/tracker_params"
+      required: [method]
+      properties:
+        method: {enum: [rls_pf, kalman, rls_kf]}
+      unevaluatedProperties: false
   figures:
     type: object
     additionalProperties: false

@@ -19,13 +19,15 @@ def default_config() -> dict:
 
 
 def tiny_config(base: dict) -> dict:
-    """The default config on a 12 s maneuver sampled at 10 Hz: the whole DAG in seconds."""
+    """The default config on a 12 s maneuver at 10 Hz, 2 runs, 100 particles: the DAG in seconds."""
     cfg = copy.deepcopy(base)
     scn = cfg["scenario"]
     scn["h"] = 0.1
     for seg, dur in zip(scn["segments"], (3, 2, 3, 3, 1), strict=True):
         seg["duration_s"] = dur
     scn["duration_s"] = 12
+    cfg["monte_carlo"]["runs"] = 2
+    cfg["trackers"]["n_particles"] = 100
     return cfg
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import re
 
 import pytest
 import yaml
@@ -160,7 +161,9 @@ def test_every_key_has_a_reason(default_config):
     keys = {r["key"] for r in rows}
     assert all(r["reason"] for r in rows)
     for leaf in leaves(default_config):
-        assert leaf in keys, f"{leaf} has no reason comment in config.yaml"
+        # A key is explained by its own comment or by that of the entry it belongs to.
+        ancestors = [leaf[: m.start()] for m in re.finditer(r"[.\[]", leaf)] + [leaf]
+        assert keys & set(ancestors), f"{leaf} has no reason comment in config.yaml"
     by_key = {r["key"]: r for r in rows}
     assert by_key["scenario.h"]["value"] == "0.02"
     assert "50 Hz" in by_key["scenario.h"]["reason"]

@@ -111,7 +111,7 @@ def test_scenario_setting_reruns_downstream(built, tmp_path):
     changed = {**cfg, "scenario": {**cfg["scenario"], "heading_deg": 10}}
     other = tmp_path / "heading.yaml"
     other.write_text(yaml.safe_dump(changed, sort_keys=False))
-    assert planned_rules(workdir, other) == {"scenario", "fig3", "report"}
+    assert planned_rules(workdir, other) == {"scenario", "measure", "track", "fig3", "report"}
 
 
 def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
@@ -166,13 +166,37 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     )
     assert res.returncode == 0, res.stderr
     assert planned() == set()
-    time.sleep(0.05)
-    with open(copy / "src" / "aptrack" / "plots.py", "a") as fh:
-        fh.write("# an edit\n")
+
+    def edit(module):
+        time.sleep(0.05)
+        with open(copy / "src" / "aptrack" / module, "a") as fh:
+            fh.write("# an edit\n")
+
+    def build():
+        res = run(
+            [
+                "snakemake",
+                "-s",
+                str(copy / "Snakefile"),
+                "-d",
+                str(work),
+                "--cores",
+                "2",
+                "--config",
+                f"configfile={tiny_config_file}",
+            ],
+            cwd=work,
+        )
+        assert res.returncode == 0, res.stderr
+
+    edit("plots.py")
     assert planned() == {"fig3", "report"}
-    with open(copy / "src" / "aptrack" / "scenario.py", "a") as fh:
-        fh.write("# an edit\n")
-    assert planned() == {"scenario", "fig3", "report"}
+    build()
+    edit("particle.py")
+    assert planned() == {"track"}
+    build()
+    edit("scenario.py")
+    assert planned() == {"scenario", "measure", "track", "fig3", "report"}
 
 
 def test_cli_rebuild_is_byte_identical(built, tmp_path):

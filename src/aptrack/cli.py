@@ -50,6 +50,54 @@ def _cmd_scenario(args: argparse.Namespace, cfg: dict) -> None:
         scenario.save(scn, tmp)
 
 
+def _cmd_measure(args: argparse.Namespace, cfg: dict) -> None:
+    from . import measure, scenario, store
+
+    scn = scenario.load(args.scenario, cfg["scenario"])
+    with atomic_path(args.out) as tmp:
+        store.save_npz(tmp, **measure.measurements(scn, cfg))
+
+
+def tracker_params(cfg: dict, variant: str) -> tuple[str, dict]:
+    """The method and parameters of a variant: the trackers section with its overrides."""
+    if variant not in cfg["variants"]:
+        raise config_mod.ConfigError(
+            "variants", f"no variant named {variant!r}; defined: {sorted(cfg['variants'])}"
+        )
+    spec = dict(cfg["variants"][variant])
+    method = spec.pop("method")
+    return method, {**cfg["trackers"], **spec}
+
+
+def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
+    import time
+
+    import numpy as np
+
+    from . import measure, store, trackers
+
+    method, params = tracker_params(cfg, args.variant)
+    data = store.load_npz(args.measurements)
+    _, seed = measure.streams(int(cfg["seed"]))
+    start = time.process_time()
+    res = trackers.track(data["z"], float(cfg["scenario"]["h"]), method, seed=seed, **params)
+    cpu = time.process_time() - start
+    out = {"predicted": res.predicted, "filtered": res.filtered.astype(np.float32)}
+    if res.params is not None:
+        out["params"] = res.params.astype(np.float32)
+    for key, value in res.info.items():
+        out[f"info_{key}"] = np.asarray(value)
+    with atomic_path(args.out) as tmp:
+        store.save_npz(tmp, **out)
+    series = int(np.prod(data["z"].shape[:-1]))
+    steps = series * data["z"].shape[-1]
+    # Timings go to the log, never into data/: the data must be byte-identical between runs.
+    print(
+        f"{args.variant} ({method}): {series} series x {data['z'].shape[-1]} steps, "
+        f"{cpu:.2f} s CPU, {1e6 * cpu / steps:.2f} us per series-step"
+    )
+
+
 def _cmd_fig3(args: argparse.Namespace, cfg: dict) -> None:
     from . import plots, scenario
 
@@ -71,6 +119,8 @@ def _cmd_report(args: argparse.Namespace, cfg: dict) -> None:
 COMMANDS: dict[str, tuple[Callable, str]] = {
     "validate": (_cmd_validate, "check a config file and print its hash"),
     "scenario": (_cmd_scenario, "sample the paper's maneuver (Sec. 3) to CSV"),
+    "measure": (_cmd_measure, "add each Monte Carlo run's sensor noise to the true angles"),
+    "track": (_cmd_track, "run one tracker variant on every Monte Carlo run"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
     "report": (_cmd_report, "execute the report notebook into self-contained HTML"),
 }
@@ -89,6 +139,13 @@ def parser() -> argparse.ArgumentParser:
         )
         if name == "scenario":
             s.add_argument("--out", required=True, help="CSV to write")
+        if name == "measure":
+            s.add_argument("--scenario", required=True, help="scenario CSV")
+            s.add_argument("--out", required=True, help="measurements .npz to write")
+        if name == "track":
+            s.add_argument("--variant", required=True, help="a key of the config's variants")
+            s.add_argument("--measurements", required=True, help="measurements .npz")
+            s.add_argument("--out", required=True, help="track .npz to write")
         if name == "fig3":
             s.add_argument("--scenario", required=True, help="scenario CSV")
             s.add_argument("--out", required=True, help="PNG to write (the SVG goes beside it)")
@@ -107,5 +164,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except config_mod.ConfigError as err:
         print(err, file=sys.stderr)
         return 2
-    COMMANDS[args.command][0](args, cfg)
+    try:
+        COMMANDS[args.command][0](args, cfg)
+    except config_mod.ConfigError as err:
+        print(err, file=sys.stderr)
+        return 2
     return 0

@@ -64,8 +64,9 @@ def schema() -> dict:
 
 def _schema_error(err: jsonschema.exceptions.ValidationError) -> ConfigError:
     path = list(err.absolute_path)
-    if err.validator == "additionalProperties":
-        extra = sorted(set(err.instance) - set(err.schema.get("properties", {})))
+    if err.validator in ("additionalProperties", "unevaluatedProperties"):
+        names = re.findall(r"'([^']*)'", err.message)
+        extra = [n for n in names if n in err.instance] or ["?"]
         return ConfigError(_key([*path, extra[0]]), "unknown key")
     if err.validator == "required":
         missing = re.match(r"'([^']*)'", err.message)
@@ -123,6 +124,22 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
             "scenario.h",
             f"duration_s / h = {steps:g} must be a whole number of samples, at least 10",
         )
+    for where, params in [("trackers", cfg["trackers"])] + [
+        (f"variants.{name}", v) for name, v in cfg["variants"].items()
+    ]:
+        for key in ("a_bounds", "b_bounds"):
+            bounds = params.get(key)
+            if bounds is not None and not bounds[0] <= bounds[1]:
+                raise ConfigError(
+                    f"{where}.{key}", f"lower bound {bounds[0]} above upper {bounds[1]}"
+                )
+        upper = params.get("a_bounds", cfg["trackers"]["a_bounds"])[1]
+        if upper * scn["h"] > 1.0:
+            raise ConfigError(
+                f"{where}.a_bounds",
+                f"upper bound {upper} 1/s times h = {scn['h']} s exceeds 1: the model would grow "
+                "by more than e per step and overflow",
+            )
     if round(steps) > 10**8:
         raise ConfigError("scenario.h", f"duration_s / h = {steps:g} samples is beyond 1e8")
 

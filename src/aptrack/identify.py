@@ -359,13 +359,23 @@ class ForgettingRLS:
             lam = np.where(valid[..., None], lam, 0.0)
 
         P, theta = self._P, self._theta
-        Pl = np.einsum("...ij,...j->...i", P, lam)
-        gain = Pl / (r + np.einsum("...i,...i->...", lam, Pl))[..., None]
-        innovation = phi - np.einsum("...i,...i->...", lam, theta)
-        theta_new = theta + gain * innovation[..., None]
-        # K l^T P = K (P l)^T because P is symmetric.
-        P_new = (P - np.einsum("...i,...j->...ij", gain, Pl)) / r
-        P_new = 0.5 * (P_new + np.swapaxes(P_new, -1, -2))
+        with np.errstate(over="ignore", invalid="ignore"):
+            Pl = np.einsum("...ij,...j->...i", P, lam)
+            gain = Pl / (r + np.einsum("...i,...i->...", lam, Pl))[..., None]
+            innovation = phi - np.einsum("...i,...i->...", lam, theta)
+            theta_new = theta + gain * innovation[..., None]
+            # K l^T P = K (P l)^T because P is symmetric.
+            P_new = (P - np.einsum("...i,...j->...ij", gain, Pl)) / r
+            P_new = 0.5 * (P_new + np.swapaxes(P_new, -1, -2))
+        # A finite row so extreme that the step overflows (an outlier of 1e200, say) is rejected
+        # like a missing one: the estimate must stay finite.
+        finite = np.all(np.isfinite(theta_new), axis=-1) & np.all(
+            np.isfinite(P_new), axis=(-2, -1)
+        )
+        if not np.all(finite):
+            valid = valid & finite
+            all_valid = False
+            P_new = np.where(valid[..., None, None], P_new, P)
         if self.max_cov is not None:
             P_new = self._bound(P_new, self.max_cov)
 
