@@ -60,7 +60,6 @@ rule all:
     default_target: True
     input:
         "report/report.html",
-        expand("data/tracks/{variant}.npz", variant=VARIANTS),
 
 
 rule scenario:
@@ -121,6 +120,51 @@ rule track:
         " --out {output:q} > {log:q} 2>&1"
 
 
+rule metrics:
+    input:
+        code("evaluate.py", "metrics.py", "store.py", "report.py"),
+        paper=str(BASE / "data" / "paper" / "tab1.csv"),
+        measurements="data/measurements.npz",
+        tracks=expand("data/tracks/{variant}.npz", variant=VARIANTS),
+    output:
+        indicators="data/indicators.csv",
+        tab1="data/tab1.csv",
+        ratios="data/ratios.csv",
+        runs="data/indicators_runs.npz",
+        fig4="data/fig4.npz",
+    params:
+        cfg=sections("seed", "scenario", "metrics"),
+    log:
+        "logs/metrics.log",
+    benchmark:
+        "logs/benchmarks/metrics.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack metrics --measurements {input.measurements:q} --tracks {input.tracks:q}"
+        " --indicators {output.indicators:q} --tab1 {output.tab1:q} --ratios {output.ratios:q}"
+        " --runs {output.runs:q} --fig4-data {output.fig4:q} > {log:q} 2>&1"
+
+
+rule fig4:
+    input:
+        code("plots.py", "scenario.py", "store.py"),
+        data="data/fig4.npz",
+    output:
+        png="figures/fig4_tracking_error.png",
+        svg="figures/fig4_tracking_error.svg",
+    params:
+        cfg=sections("scenario", "metrics", "figures"),
+    log:
+        "logs/fig4.log",
+    benchmark:
+        "logs/benchmarks/fig4.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack fig4 --data {input.data:q} --out {output.png:q} > {log:q} 2>&1"
+
+
 rule fig3:
     input:
         code("scenario.py", "plots.py"),
@@ -143,11 +187,18 @@ rule fig3:
 
 rule report:
     input:
-        code("report.py", "scenario.py"),
+        code("report.py", "scenario.py", "evaluate.py", "plots.py"),
         notebook=str(BASE / "notebooks" / "report.py"),
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         scenario="data/scenario.csv",
         fig3="figures/fig3_trajectory.png",
+        fig4="figures/fig4_tracking_error.png",
+        tab1="data/tab1.csv",
+        indicators="data/indicators.csv",
+        ratios="data/ratios.csv",
+        runs="data/indicators_runs.npz",
+        measurements="data/measurements.npz",
+        tracks=expand("data/tracks/{variant}.npz", variant=VARIANTS),
     output:
         html="report/report.html",
         ipynb="report/report.ipynb",

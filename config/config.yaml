@@ -54,5 +54,20 @@ variants:  # the trackers the pipeline runs: a method and overrides of the track
   rls_kf: {method: rls_kf}  # the same identification driving a Kalman filter: what the particle filter adds
   rls_pf_fixed: {method: rls_pf, fixed_params: [0.0, 0.0]}  # the paper's PF with identification off: what the identification adds
 
+metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
+  fov_mrad: 3.0  # the fine-tracking field of view, mrad: the paper's 3 mrad, taken as the error radius (lock while |error| <= fov), since the paper compares error margins with it directly
+  hold_s: 1.0  # settled lock = the error stays in the band for this long; the response time is the start of the first settled lock: a second is long against the 20 ms frame and short against the paper's 3.6 s response
+  settle_band: 1.0  # the settling band as a fraction of the FOV: settled means in lock
+  rmse_from: lock  # RMSE (and error margin) over the tracking window, from the first settled lock on: the paper's 2.8 mrad margin is below the FOV though it lost lock for 1.5 s at the start
+  tab1_axis: radial  # the error Tab. 1 reports: the radial (angular) separation, what decides lock in a circular FOV; per-axis values are in data/indicators.csv
+  ci_level: 0.95  # confidence level of every interval
+  ci_method: t  # Student t interval for means over runs (bootstrap is the alternative); ratios use a paired bootstrap
+  n_boot: 2000  # bootstrap replicates for the ratio intervals
+  ratios:  # paired ratios reported with CIs (numerator / denominator)
+    - [kalman, rls_pf]  # the paper's comparison, Kalman / PF (Tab. 1's ratios computed from the printed values)
+    - [kalman, rls_kf]  # what identification brings inside a Kalman filter
+    - [rls_pf_fixed, rls_pf]  # what identification brings inside the PF
+    - [rls_kf, rls_pf]  # what the particle filter brings given the same identification
+
 figures:
   dpi: 150  # resolution of the PNG figures (the SVGs are vector)

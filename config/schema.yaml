@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: aptrack configuration (config/config.yaml). Non-finite numbers are rejected by aptrack.config before this schema is applied.
 type: object
 additionalProperties: false
-required: [seed, scenario, measurement, trackers, monte_carlo, variants, figures]
+required: [seed, scenario, measurement, trackers, monte_carlo, variants, metrics, figures]
 $defs:
   pair:
     type: array
@@ -141,6 +141,26 @@ properties:
       properties:
         method: {enum: [rls_pf, kalman, rls_kf]}
       unevaluatedProperties: false
+  metrics:
+    type: object
+    additionalProperties: false
+    required: [fov_mrad, hold_s, settle_band, rmse_from, tab1_axis, ci_level, ci_method, n_boot, ratios]
+    properties:
+      fov_mrad: {$ref: "#/$defs/positive"}
+      hold_s: {type: number, minimum: 0}
+      settle_band: {type: number, exclusiveMinimum: 0, maximum: 1}
+      rmse_from: {enum: [lock, start]}
+      tab1_axis: {enum: [azimuth, elevation, radial]}
+      ci_level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      ci_method: {enum: [t, bootstrap]}
+      n_boot: {type: integer, minimum: 100, maximum: 1000000}
+      ratios:
+        type: array
+        items:
+          type: array
+          items: {type: string}
+          minItems: 2
+          maxItems: 2
   figures:
     type: object
     additionalProperties: false

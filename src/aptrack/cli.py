@@ -98,16 +98,72 @@ def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
     )
 
 
+def _cmd_metrics(args: argparse.Namespace, cfg: dict) -> None:
+    import numpy as np
+
+    from . import evaluate, report, store
+
+    data = store.load_npz(args.measurements)
+    t, truth = data["t"], data["truth"]
+    per_run, bands = {}, {}
+    for path in args.tracks:
+        variant = Path(path).stem
+        errors = evaluate.tracking_errors(truth, store.load_npz(path)["predicted"])
+        per_run[variant] = evaluate.run_indicators(errors, t, cfg)
+        if variant in ("rls_pf", "kalman"):
+            for axis in ("azimuth", "elevation"):
+                rmse = per_run[variant][axis]["rmse"]
+                for key, value in evaluate.error_bands(errors[axis], rmse).items():
+                    bands[f"{variant}_{axis}_{key}"] = np.asarray(value)
+    summary = evaluate.summarise(per_run, cfg)
+    h = float(cfg["scenario"]["h"])
+    ratio_rows = [
+        row
+        for num, den in cfg["metrics"]["ratios"]
+        for row in evaluate.ratios(per_run, cfg, num, den, h)
+    ]
+    tab1 = evaluate.tab1_rows(summary, report.paper_tab1(), cfg["metrics"]["tab1_axis"])
+    runs = {
+        f"{v}__{axis}__{ind}": vals
+        for v, axes in per_run.items()
+        for axis, inds in axes.items()
+        for ind, vals in inds.items()
+    }
+    outputs = {
+        args.indicators: lambda p: store.save_csv(p, summary),
+        args.tab1: lambda p: store.save_csv(p, tab1),
+        args.ratios: lambda p: store.save_csv(p, ratio_rows),
+        args.runs: lambda p: store.save_npz(p, **runs),
+        args.fig4_data: lambda p: store.save_npz(p, t=t, **bands),
+    }
+    for path, write in outputs.items():
+        with atomic_path(path) as tmp:
+            write(tmp)
+
+
+def _cmd_fig4(args: argparse.Namespace, cfg: dict) -> None:
+    from . import plots, scenario, store
+
+    bands = store.load_npz(args.data)
+    starts = scenario.segment_starts(cfg["scenario"])
+    fig = plots.fig4_tracking_error(bands, starts, cfg["metrics"]["fov_mrad"] * 1e-3)
+    _save_figure(fig, args.out, cfg)
+
+
+def _save_figure(fig, out: str, cfg: dict) -> None:
+    from . import plots
+
+    stem = Path(out).with_suffix("")
+    tmp_stem = stem.with_name(f".{stem.name}.tmp")
+    for tmp in plots.save(fig, tmp_stem, dpi=cfg["figures"]["dpi"]):
+        os.replace(tmp, stem.with_suffix(tmp.suffix))
+
+
 def _cmd_fig3(args: argparse.Namespace, cfg: dict) -> None:
     from . import plots, scenario
 
     scn = scenario.load(args.scenario, cfg["scenario"])
-    fig = plots.fig3_trajectory(scn)
-    stem = Path(args.out).with_suffix("")
-    tmp_stem = stem.with_name(f".{stem.name}.tmp")
-    written = plots.save(fig, tmp_stem, dpi=cfg["figures"]["dpi"])
-    for tmp in written:
-        os.replace(tmp, stem.with_suffix(tmp.suffix))
+    _save_figure(plots.fig3_trajectory(scn), args.out, cfg)
 
 
 def _cmd_report(args: argparse.Namespace, cfg: dict) -> None:
@@ -121,6 +177,8 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "scenario": (_cmd_scenario, "sample the paper's maneuver (Sec. 3) to CSV"),
     "measure": (_cmd_measure, "add each Monte Carlo run's sensor noise to the true angles"),
     "track": (_cmd_track, "run one tracker variant on every Monte Carlo run"),
+    "metrics": (_cmd_metrics, "Tab. 1's indicators of every run, their CIs and paired ratios"),
+    "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
     "report": (_cmd_report, "execute the report notebook into self-contained HTML"),
 }
@@ -146,6 +204,17 @@ def parser() -> argparse.ArgumentParser:
             s.add_argument("--variant", required=True, help="a key of the config's variants")
             s.add_argument("--measurements", required=True, help="measurements .npz")
             s.add_argument("--out", required=True, help="track .npz to write")
+        if name == "metrics":
+            s.add_argument("--measurements", required=True, help="measurements .npz")
+            s.add_argument("--tracks", nargs="+", required=True, help="track .npz files")
+            s.add_argument("--indicators", required=True, help="summary CSV to write")
+            s.add_argument("--tab1", required=True, help="Tab. 1 CSV to write")
+            s.add_argument("--ratios", required=True, help="ratio CSV to write")
+            s.add_argument("--runs", required=True, help="per-run indicators .npz to write")
+            s.add_argument("--fig4-data", required=True, help="Fig. 4 bands .npz to write")
+        if name == "fig4":
+            s.add_argument("--data", required=True, help="Fig. 4 bands .npz")
+            s.add_argument("--out", required=True, help="PNG to write (the SVG goes beside it)")
         if name == "fig3":
             s.add_argument("--scenario", required=True, help="scenario CSV")
             s.add_argument("--out", required=True, help="PNG to write (the SVG goes beside it)")

@@ -140,6 +140,13 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
                 f"upper bound {upper} 1/s times h = {scn['h']} s exceeds 1: the model would grow "
                 "by more than e per step and overflow",
             )
+    for name in ("rls_pf", "kalman"):
+        if name not in cfg["variants"]:
+            raise ConfigError("variants", f"Tab. 1 needs a variant named {name!r}")
+    for i, pair in enumerate(cfg["metrics"]["ratios"]):
+        for name in pair:
+            if name not in cfg["variants"]:
+                raise ConfigError(f"metrics.ratios[{i}]", f"{name!r} is not a defined variant")
     if round(steps) > 10**8:
         raise ConfigError("scenario.h", f"duration_s / h = {steps:g} samples is beyond 1e8")
 

@@ -369,9 +369,7 @@ class ForgettingRLS:
             P_new = 0.5 * (P_new + np.swapaxes(P_new, -1, -2))
         # A finite row so extreme that the step overflows (an outlier of 1e200, say) is rejected
         # like a missing one: the estimate must stay finite.
-        finite = np.all(np.isfinite(theta_new), axis=-1) & np.all(
-            np.isfinite(P_new), axis=(-2, -1)
-        )
+        finite = np.all(np.isfinite(theta_new), axis=-1) & np.all(np.isfinite(P_new), axis=(-2, -1))
         if not np.all(finite):
             valid = valid & finite
             all_valid = False

@@ -1,4 +1,4 @@
-"""The paper's figures, one function each: Fig. 3 (the trajectory).
+"""The paper's figures, one function each: Fig. 3 (the trajectory), Fig. 4 (tracking error).
 
 Each function draws what it is given and computes nothing of its own; the figures rule and the
 report notebook call the same functions. Figures are saved as PNG and SVG with fixed metadata so
@@ -84,6 +84,88 @@ def fig3_trajectory(scn: Scenario) -> Figure:
     ax_az.set_title("angles seen by the tracking system, eq. (15)")
     ax_az.tick_params(labelbottom=False)
     ax_el.set_xlabel("t / s")
+    return fig
+
+
+TRACKER_STYLE = {
+    "rls_pf": ("#D55E00", "parameter identification with PF (rls_pf)"),
+    "kalman": ("#0072B2", "Kalman (kalman)"),
+}
+
+
+def fig4_tracking_error(bands: dict, segment_starts: Iterable[float], fov: float) -> Figure:
+    """Fig. 4: tracking error against time in azimuth and pitch, for both of Tab. 1's trackers.
+
+    Parameters
+    ----------
+    bands
+        As written by the metrics stage: ``t`` and, for each tracker in ``rls_pf``, ``kalman``
+        and axis in ``azimuth``, ``elevation``, ``{tracker}_{axis}_run`` (the representative run,
+        the one of median RMSE), ``_median``, ``_p05`` and ``_p95`` (over runs), rad.
+    segment_starts
+        Segment start times, s (joins are marked).
+    fov
+        Field of view (lock radius), rad; drawn as +-fov.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two rows (azimuth, pitch) by two columns (one representative run; median and 5-95%
+        band over runs).
+    """
+    t = bands["t"]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), sharex=True, layout="constrained")
+    for row, (axis, name) in enumerate((("azimuth", "azimuth"), ("elevation", "pitch"))):
+        for col in range(2):
+            ax = axes[row, col]
+            for tracker, (colour, label) in TRACKER_STYLE.items():
+                key = f"{tracker}_{axis}"
+                if f"{key}_run" not in bands:
+                    continue
+                if col == 0:
+                    index = int(bands[f"{key}_index"])
+                    ax.plot(
+                        t,
+                        1e3 * bands[f"{key}_run"],
+                        color=colour,
+                        lw=0.7,
+                        label=f"{label}, run {index}",
+                    )
+                else:
+                    ax.fill_between(
+                        t,
+                        1e3 * bands[f"{key}_p05"],
+                        1e3 * bands[f"{key}_p95"],
+                        color=colour,
+                        alpha=0.25,
+                        lw=0,
+                        label=f"{label}: 5-95%",
+                    )
+                    ax.plot(
+                        t,
+                        1e3 * bands[f"{key}_median"],
+                        color=colour,
+                        lw=0.9,
+                        label=f"{label}: median",
+                    )
+            for sign in (-1, 1):
+                ax.axhline(sign * 1e3 * fov, color="k", lw=0.8, ls="--")
+            _mark_segments(ax, segment_starts)
+            ax.grid(alpha=0.3)
+            ax.set_ylabel(f"{name} error / mrad")
+            ax.set_title(
+                f"{name}: {'one representative run' if col == 0 else 'over all runs'}",
+                fontsize=10,
+            )
+    for ax in axes[-1]:
+        ax.set_xlabel("t / s")
+    axes[0, 0].legend(fontsize=8, loc="upper right")
+    axes[0, 1].legend(fontsize=8, loc="upper right")
+    fig.suptitle(
+        f"tracking error (truth - one-step prediction); dashed: the +-{1e3 * fov:g} mrad"
+        " field of view; dotted: segment joins",
+        fontsize=10,
+    )
     return fig
 
 

@@ -195,6 +195,12 @@ def wall_path(
     return pos, head, vel, segment, starts
 
 
+def segment_starts(cfg: Mapping[str, Any]) -> np.ndarray:
+    """Start time of each segment of the ``scenario`` config section, s."""
+    durations = [float(s["duration_s"]) for s in cfg["segments"]]
+    return np.concatenate([[0.0], np.cumsum(durations)[:-1]])
+
+
 def segment_labels(cfg: Mapping[str, Any]) -> tuple[str, ...]:
     """Short labels of the segments for figures and tables."""
     speed = cfg["speed_m_s"]
@@ -249,8 +255,7 @@ def load(path: str | Path, cfg: Mapping[str, Any] | None = None) -> Scenario:
     segment = cols["segment"].astype(int)
     t = cols["t"]
     if cfg is not None:
-        durations = [float(s["duration_s"]) for s in cfg["segments"]]
-        starts = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
+        starts = segment_starts(cfg)
         labels = segment_labels(cfg)
     else:
         first = np.flatnonzero(np.diff(segment, prepend=-1))

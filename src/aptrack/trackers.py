@@ -341,8 +341,7 @@ def _rls_pf(
         if k > 0:
             F, u, g, _ = transition(a, b, h, 0.0)
             e = noise[k % block] * noise_scale
-            # Eq. (2) discretized, per particle: F x + g (b + e), e the held jerk noise.
-            x = np.einsum("sij,snj->sni", F, x) + u[:, None, :] + e[..., None] * g[:, None, :]
+            x = _propagate(x, F, u, g, e)
         predicted[:, k] = particle.weighted_mean(x[..., :1], logw)[:, 0]
         zk = z[:, k]
         seen = np.isfinite(zk)
@@ -365,6 +364,23 @@ def _rls_pf(
         fed = zk if opts["identify_from"] == "measurements" else filtered[:, k, 0]
         ident.feed(fed)
     return TrackResult(predicted, filtered, used, {"resamples": resamples})
+
+
+def _propagate(
+    x: NDArray[np.float64], F: NDArray, u: NDArray, g: NDArray, e: NDArray
+) -> NDArray[np.float64]:
+    """Eq. (2) discretized, per particle: F x + g (b + e), e the held jerk noise.
+
+    Written out on the three components because F is upper triangular with ones on the first
+    two diagonal entries; a general (S, 3, 3) x (S, N, 3) einsum costs several times as much.
+    """
+    x0, x1, x2 = x[..., 0], x[..., 1], x[..., 2]
+    out = np.empty_like(x)
+    col = (slice(None), None)
+    out[..., 0] = x0 + F[:, 0, 1][col] * x1 + F[:, 0, 2][col] * x2 + u[:, 0][col] + g[:, 0][col] * e
+    out[..., 1] = x1 + F[:, 1, 2][col] * x2 + u[:, 1][col] + g[:, 1][col] * e
+    out[..., 2] = F[:, 2, 2][col] * x2 + u[:, 2][col] + g[:, 2][col] * e
+    return out
 
 
 def _regularise(

@@ -1,0 +1,191 @@
+"""Tab. 1 and Fig. 4 from the tracks: tracking errors, indicators per run, Monte Carlo summaries.
+
+The tracking error is the true angle minus the one-step-ahead predicted angle (where the
+terminal pointed before the sample arrived), per axis (azimuth, elevation: the paper's
+"pitch") and radial: the angular separation for small errors, sqrt((dA cos E)^2 + dE^2), the
+error that decides whether the target is inside a circular field of view. Tab. 1 is reported on
+the axis named by ``metrics.tab1_axis`` (radial by default); every axis is in
+``data/indicators.csv``.
+
+Every tracker ran on the same noise realisations (paired runs), so the Kalman / PF ratio of an
+indicator gets a paired-bootstrap confidence interval: run indices are resampled jointly.
+Indicators that are times (response time, lose-tracking time) can be 0 for a tracker that
+never loses lock; their ratios use a floor of one sampling period on both means (so two trackers
+that never lose lock compare as 1, not 0/0).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from . import metrics
+
+INDICATORS = ("error_margin", "rmse", "response_time", "lose_tracking")
+UNITS = {"error_margin": "mrad", "rmse": "mrad", "response_time": "s", "lose_tracking": "s"}
+SCALE = {"error_margin": 1e3, "rmse": 1e3, "response_time": 1.0, "lose_tracking": 1.0}
+AXES = ("azimuth", "elevation", "radial")
+
+
+def tracking_errors(truth: np.ndarray, predicted: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-axis and radial tracking errors.
+
+    Parameters
+    ----------
+    truth : (2, T) true azimuth and elevation, rad.
+    predicted : (R, 2, T) one-step-ahead predictions of R runs, rad.
+
+    Returns
+    -------
+    dict
+        ``azimuth``, ``elevation`` (signed, truth minus prediction) and ``radial`` (>= 0), each
+        (R, T), rad.
+    """
+    d = truth[None] - predicted
+    return {
+        "azimuth": d[:, 0],
+        "elevation": d[:, 1],
+        "radial": metrics.radial_error(d[:, 0], d[:, 1], truth[1][None]),
+    }
+
+
+def indicator_options(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """Keyword options of :func:`aptrack.metrics.indicators` from the ``metrics`` section."""
+    m = cfg["metrics"]
+    return {"hold": m["hold_s"], "settle_band": m["settle_band"], "rmse_from": m["rmse_from"]}
+
+
+def run_indicators(
+    errors: Mapping[str, np.ndarray], t: np.ndarray, cfg: Mapping[str, Any]
+) -> dict[str, dict[str, np.ndarray]]:
+    """The four indicators of every run on every axis: ``{axis: {indicator: (R,)}}`` in SI."""
+    fov = cfg["metrics"]["fov_mrad"] * 1e-3
+    opts = indicator_options(cfg)
+    out = {}
+    for axis, err in errors.items():
+        ind = metrics.indicators(err, t, fov, **opts)
+        out[axis] = {k: np.asarray(ind[k], dtype=float) for k in INDICATORS}
+        out[axis]["acquired"] = np.asarray(ind["acquired"], dtype=float)
+    return out
+
+
+def summarise(
+    per_run: Mapping[str, Mapping[str, Mapping[str, np.ndarray]]],
+    cfg: Mapping[str, Any],
+    extra: Mapping[str, Any] | None = None,
+) -> list[dict[str, Any]]:
+    """Long-form summary rows: one per variant, axis and indicator, in Tab. 1's units.
+
+    Parameters
+    ----------
+    per_run
+        ``{variant: {axis: {indicator: (R,)}}}`` in SI.
+    cfg
+        The config (``metrics``: ``ci_level``, ``ci_method``, ``n_boot``; ``seed``).
+    extra
+        Columns added to every row (a sweep's setting, say).
+    """
+    m = cfg["metrics"]
+    rows = []
+    for variant, axes in per_run.items():
+        for axis, values in axes.items():
+            for ind in INDICATORS:
+                x = values[ind] * SCALE[ind]
+                mean, lo, hi = metrics.mean_ci(
+                    x, m["ci_level"], method=m["ci_method"], seed=cfg["seed"], n_boot=m["n_boot"]
+                )
+                rows.append(
+                    {
+                        **(extra or {}),
+                        "tracker": variant,
+                        "axis": axis,
+                        "indicator": ind,
+                        "unit": UNITS[ind],
+                        "mean": float(mean),
+                        "ci_low": float(lo),
+                        "ci_high": float(hi),
+                        "runs": int(x.size),
+                    }
+                )
+    return rows
+
+
+def ratios(
+    per_run: Mapping[str, Mapping[str, Mapping[str, np.ndarray]]],
+    cfg: Mapping[str, Any],
+    numerator: str,
+    denominator: str,
+    h: float,
+    extra: Mapping[str, Any] | None = None,
+) -> list[dict[str, Any]]:
+    """Paired ratios ``numerator / denominator`` of every indicator on every axis, with CIs."""
+    m = cfg["metrics"]
+    rows = []
+    for axis in per_run[numerator]:
+        for ind in INDICATORS:
+            num = per_run[numerator][axis][ind] * SCALE[ind]
+            den = per_run[denominator][axis][ind] * SCALE[ind]
+            floor = h if UNITS[ind] == "s" else None
+            r, lo, hi = metrics.ratio_ci(
+                num, den, m["ci_level"], floor=floor, seed=cfg["seed"], n_boot=m["n_boot"]
+            )
+            rows.append(
+                {
+                    **(extra or {}),
+                    "numerator": numerator,
+                    "denominator": denominator,
+                    "axis": axis,
+                    "indicator": ind,
+                    "ratio": float(r),
+                    "ci_low": float(lo),
+                    "ci_high": float(hi),
+                    "runs": int(num.size),
+                }
+            )
+    return rows
+
+
+def tab1_rows(
+    summary: list[dict[str, Any]], paper: list[dict[str, str]], axis: str
+) -> list[dict[str, Any]]:
+    """Tab. 1 side by side: the paper's value and ours for ``rls_pf`` and ``kalman``."""
+    by = {(r["tracker"], r["axis"], r["indicator"]): r for r in summary}
+    printed = {p["indicator"]: p for p in paper}
+    rows = []
+    for ind in INDICATORS:
+        for tracker in ("rls_pf", "kalman"):
+            ours = by[(tracker, axis, ind)]
+            rows.append(
+                {
+                    "indicator": ind,
+                    "tracker": tracker,
+                    "paper": float(printed[ind][tracker]),
+                    "mean": ours["mean"],
+                    "ci_low": ours["ci_low"],
+                    "ci_high": ours["ci_high"],
+                    "runs": ours["runs"],
+                }
+            )
+    return rows
+
+
+def error_bands(errors: np.ndarray, per_run_rmse: np.ndarray) -> dict[str, np.ndarray]:
+    """Fig. 4's data for one tracker and axis: a representative run and the band over runs.
+
+    Parameters
+    ----------
+    errors : (R, T) signed tracking errors, rad.
+    per_run_rmse : (R,) each run's RMSE; the representative run is the one with the median.
+
+    Returns
+    -------
+    dict
+        ``run`` (T,) the representative run's error, ``median``, ``p05``, ``p95`` (T,), and
+        ``index`` the run's index.
+    """
+    order = np.argsort(per_run_rmse, kind="stable")
+    index = int(order[(order.size - 1) // 2])
+    p05, median, p95 = np.percentile(errors, [5, 50, 95], axis=0)
+    return {"run": errors[index], "median": median, "p05": p05, "p95": p95, "index": index}
