@@ -16,71 +16,78 @@
 #
 # Cao Yang and Guo Jing, "Adaptive parameter identification tracking based on particle filter for
 # airborne laser communication", *Infrared and Laser Engineering* 44(10), 2015, 3098-3102.
-#
-# **What is replicated.** The paper models the angle of an airborne laser-communication partner
-# with a third-order motion model, x''' = a x'' + b + n(t) (eq. 2), identifies (a, b) online by
-# least squares with exponential forgetting (eq. 5-10), tracks the angle with a particle filter
-# whose transition those (a, b) set (eq. 11-13), and claims in Tab. 1 to beat a Kalman filter on
-# four indicators in a 3 mrad field of view. The experiment (Sec. 3) is a laser spot driven along a
-# five-segment path on a wall and seen by the tracking system through eq. (15). This report
-# regenerates that experiment from `config/config.yaml`; every choice the paper leaves open is in
-# the table below with its reason.
+# Every number below is computed by the pipeline from `config/config.yaml`; none is typed in.
 
 # %%
-from IPython.display import Image, display
+import numpy as np
+from IPython.display import Image, Markdown, display
 
-from aptrack import config, report, scenario
+from aptrack import config, evaluate, plots, report, scenario, store
 
 CONFIG_PATH = report.config_path()
 cfg = config.load(CONFIG_PATH)
 scn = scenario.load("data/scenario.csv", cfg["scenario"])
+h = cfg["scenario"]["h"]
+AXIS = cfg["metrics"]["tab1_axis"]
+FOV = cfg["metrics"]["fov_mrad"]
+RUNS = int(cfg["monte_carlo"]["runs"])
+JOIN_WINDOW = 3.0  # s after each segment join over which "when the motion form changes" is judged
+tab1 = report.read_csv("data/tab1.csv")
+summary = report.read_csv("data/indicators.csv")
+ratios = report.read_csv("data/ratios.csv")
+meas = store.load_npz("data/measurements.npz")
+t, truth = meas["t"], meas["truth"]
+tracks = {v: store.load_npz(f"data/tracks/{v}.npz") for v in cfg["variants"]}
+errors = {v: evaluate.tracking_errors(truth, d["predicted"]) for v, d in tracks.items()}
+extra = {
+    "below2": float(np.mean(evaluate.fraction_below(errors["rls_pf"][AXIS], t, 2e-3, start=1.0))),
+    "join_max": {
+        v: 1e3
+        * float(
+            np.mean(evaluate.join_max_error(errors[v][AXIS], t, scn.segment_starts, JOIN_WINDOW))
+        )
+        for v in ("rls_pf", "kalman")
+    },
+    "join_window": JOIN_WINDOW,
+}
+claim_rows = report.claims(ratios, summary, extra, AXIS, FOV)
+eiv = evaluate.errors_in_variables(meas["z"], truth, h)
 
 # %% [markdown]
-# ## The experiment (Sec. 3, Fig. 3)
+# ## Summary
 
 # %%
-durations = [s["duration_s"] for s in cfg["scenario"]["segments"]]
-display(
-    report.table(
-        [
-            {
-                "segment": i + 1,
-                "motion": label,
-                "start / s": f"{start:g}",
-                "duration / s": f"{dur:g}",
-            }
-            for i, (label, start, dur) in enumerate(
-                zip(scn.labels, scn.segment_starts, durations, strict=True)
-            )
-        ],
-        ["segment", "motion", "start / s", "duration / s"],
-        caption=f"The maneuver: {len(durations)} segments, {sum(durations):g} s in all, "
-        f"sampled every {cfg['scenario']['h']:g} s ({scn.t.size} samples)",
-    )
-)
-display(Image(filename="figures/fig3_trajectory.png"))
+display(Markdown(report.summary_text(claim_rows, ratios, AXIS, RUNS, h, eiv)))
 
 # %% [markdown]
-# **Fig. 3.** The spot's path on the wall (left; numbers give the segment order, the circle marks
-# the start and the square the end) and the azimuth and elevation ("pitch" in the paper) that the
-# tracking system sees through eq. (15) (right; dotted lines mark the segment joins).
-
-# %% [markdown]
-# ## Tab. 1 as printed
-
-# %%
-display(
-    report.table(
-        report.paper_tab1(),
-        {
-            "label": "indicator",
-            "unit": "unit",
-            "rls_pf": "parameter identification with PF",
-            "kalman": "Kalman",
-        },
-        caption="Tab. 1 of the paper (3 mrad fine-tracking field of view), data/paper/tab1.csv",
-    )
-)
+# ## The method in brief (with the text's typos corrected)
+#
+# * **Model (eq. 2).** State (angle, rate, acceleration), x1' = x2, x2' = x3,
+#   x3' = a x3 + b + n(t). Eq. (1) prints x'' = a x' + b + n(t); eq. (2), the section title
+#   ("third-order") and the text make it x''' = a x'' + b + n(t). We discretise eq. (2) exactly
+#   (zero-order hold, closed form valid at a = 0), with n(t) held over each step so that it
+#   enters like b (rank-one process noise of power spectral density q).
+# * **Identification (eq. 3-10).** Phi(k) = x(k+1) - 2x(k-1) - 4x(k-2) + 9x(k-3) - 4x(k-4),
+#   lambda1(k) = 8h (x(k-1) - 2x(k-2) + x(k-3)), lambda2 = 8h^3, and
+#   Phi = lambda1 a + lambda2 b + e (eq. 5; eq. 3 misses a "+", eq. 4 mixes state indices and is
+#   not used, eq. 6's third row is lambda2). (a, b) minimise the exponentially weighted squares
+#   of eq. (9)-(10) (eq. 9's N is the newest index m; alpha cancels), solved recursively by
+#   forgetting-factor RLS with a wind-up guard, and are bounded (`trackers.a_bounds`) before
+#   they set the transition.
+# * **Particle filter (eq. 11-13).** Bootstrap proposal, so eq. (11) reduces to the measurement
+#   likelihood; log-weights normalised with log-sum-exp (eq. 12); systematic resampling when the
+#   effective sample size falls below half the particles, followed by a regularisation jitter;
+#   the weighted mean (eq. 13) is the estimate. The identified (a, b) set the transition every
+#   step (the paper's Fig. 1, not in the text).
+# * **Tracking error.** True angle minus the one-step-ahead prediction (where the terminal points
+#   before the sample arrives), per axis and radial (the angular separation,
+#   sqrt((dA cos E)^2 + dE^2)). Tab. 1 below uses the error named in `metrics.tab1_axis`.
+# * **Tab. 1's indicators**, which the paper names but does not define: *lose tracking* is the
+#   total time with the error above the FOV; *response time* the time to the first lock held for
+#   `metrics.hold_s`; *error margin* and *RMSE* the largest and RMS error from that lock on
+#   (consistent with the paper's PF margin of 2.8 mrad, below the 3 mrad FOV, despite 1.5 s out
+#   of lock at the start). Means over runs carry 95% Student t intervals; ratios carry
+#   paired-bootstrap intervals, with times floored at one sampling period.
 
 # %% [markdown]
 # ## Open choices
@@ -94,6 +101,128 @@ display(
         caption=f"Open choices ({CONFIG_PATH.name})",
     )
 )
+
+# %% [markdown]
+# ## The experiment (Sec. 3, Fig. 3)
+
+# %%
+durations = [s["duration_s"] for s in cfg["scenario"]["segments"]]
+display(
+    report.table(
+        [
+            {"segment": i + 1, "motion": label, "start / s": f"{s0:g}", "duration / s": f"{d:g}"}
+            for i, (label, s0, d) in enumerate(
+                zip(scn.labels, scn.segment_starts, durations, strict=True)
+            )
+        ],
+        ["segment", "motion", "start / s", "duration / s"],
+        caption=f"The maneuver: {len(durations)} segments, {sum(durations):g} s in all, "
+        f"sampled every {h:g} s ({scn.t.size} samples)",
+    )
+)
+display(Image(filename="figures/fig3_trajectory.png"))
+
+# %% [markdown]
+# **Fig. 3.** The spot's path on the wall (left; numbers give the segment order, the circle marks
+# the start and the square the end) and the azimuth and elevation ("pitch" in the paper) that the
+# tracking system sees through eq. (15) (right; dotted lines mark the segment joins).
+
+# %% [markdown]
+# ## Tracking error (Fig. 4)
+
+# %%
+display(Image(filename="figures/fig4_tracking_error.png"))
+
+# %% [markdown]
+# **Fig. 4.** Tracking error (truth minus one-step prediction) in azimuth and pitch for the
+# paper's method and the Kalman baseline: left, the run of median RMSE; right, the median and
+# 5-95% band over all runs. Dashed: the field of view; dotted: segment joins.
+
+# %% [markdown]
+# ## Tab. 1: the paper's numbers beside ours
+
+# %%
+display(
+    report.table(
+        report.tab1_table(tab1, ratios, AXIS),
+        [
+            "indicator",
+            "PF paper",
+            "PF ours [95% CI]",
+            "Kalman paper",
+            "Kalman ours [95% CI]",
+            "Kalman/PF paper",
+            "Kalman/PF ours [95% CI]",
+        ],
+        caption=f"Tab. 1 ({AXIS} error, {FOV:g} mrad FOV, {RUNS} runs): paper vs ours "
+        "(data/tab1.csv, data/ratios.csv)",
+    )
+)
+
+# %% [markdown]
+# ## The paper's claims
+
+# %%
+display(report.table(claim_rows, ["claim", "evidence", "verdict"]))
+
+# %% [markdown]
+# ## Every tracker, every axis
+# The paper-like baseline (`kalman`), the paper's method (`rls_pf`), the method with
+# identification switched off (`rls_pf_fixed`) and the identification driving a Kalman filter
+# (`rls_kf`): what the identification and the particle filter each contribute.
+
+# %%
+display(
+    report.table(
+        [
+            {
+                **r,
+                "mean [95% CI]": report.with_ci(
+                    *map(float, (r["mean"], r["ci_low"], r["ci_high"])), 3
+                ),
+            }
+            for r in summary
+        ],
+        ["tracker", "axis", "indicator", "unit", "mean [95% CI]", "runs"],
+        caption="data/indicators.csv",
+    )
+)
+display(
+    report.table(
+        [
+            {
+                **r,
+                "ratio [95% CI]": report.with_ci(
+                    *map(float, (r["ratio"], r["ci_low"], r["ci_high"])), 3
+                ),
+            }
+            for r in ratios
+        ],
+        ["numerator", "denominator", "axis", "indicator", "ratio [95% CI]", "runs"],
+        caption="Paired ratios of the indicators (data/ratios.csv): above 1, the denominator "
+        "is better",
+    )
+)
+
+# %% [markdown]
+# ## Identification diagnostics
+
+# %%
+bands = evaluate.identified_bands(tracks["rls_pf"]["params"].astype(float))
+fig = plots.fig_identification(t, bands, scn.segment_starts, cfg["trackers"]["a_bounds"])
+display(fig)
+display(Markdown(report.eiv_text(eiv)))
+
+# %% [markdown]
+# ## What was hard
+# * The paper defines none of Tab. 1's indicators and gives no sampling period, sensor noise,
+#   geometry, segment durations, particle count or noise tuning: each is an open choice above,
+#   with its reason.
+# * A bootstrap PF with the model's own small process noise collapses onto a few particles in
+#   the initial transient and diverges; the regularisation jitter
+#   (`trackers.regularisation`) is what keeps it alive at 1000 particles.
+# * Identification from raw samples cannot work at this noise level (above); an unbounded a
+#   diverges, so a is bounded to a physical range.
 
 # %% [markdown]
 # ## Provenance

@@ -82,7 +82,7 @@ def test_report_contains_fig3(built):
     html = (workdir / "report" / "report.html").read_text()
     assert "Fig. 3." in html
     assert "data:image/png;base64," in html
-    assert "Tab. 1 of the paper" in html
+    assert "Kalman/PF paper" in html and "Tab. 1" in html
     assert "Open choices" in html and "scenario.h" in html
     # Self-contained: nothing is loaded from the network.
     assert not re.search(r"""(src|href)=["']https?://""", html)
@@ -91,6 +91,38 @@ def test_report_contains_fig3(built):
         assert (workdir / "figures" / name).stat().st_size > 1000
     assert (workdir / "logs" / "benchmarks" / "scenario.tsv").exists()
     assert not list((workdir / "data").glob("**/*.tsv"))
+
+
+def test_tab1_and_indicators(built):
+    import csv
+
+    workdir, _, cfg = built
+    with open(workdir / "data" / "tab1.csv") as fh:
+        tab1 = list(csv.DictReader(fh))
+    assert list(tab1[0]) == ["indicator", "tracker", "paper", "mean", "ci_low", "ci_high", "runs"]
+    assert {(r["indicator"], r["tracker"]) for r in tab1} == {
+        (i, t)
+        for i in ("error_margin", "rmse", "response_time", "lose_tracking")
+        for t in ("rls_pf", "kalman")
+    }
+    assert all(int(r["runs"]) == cfg["monte_carlo"]["runs"] for r in tab1)
+    assert all(float(r["ci_low"]) <= float(r["mean"]) <= float(r["ci_high"]) for r in tab1)
+    with open(workdir / "data" / "indicators.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(cfg["variants"]) * 3 * 4
+    assert {r["axis"] for r in rows} == {"azimuth", "elevation", "radial"}
+    html = (workdir / "report" / "report.html").read_text()
+    assert "Fig. 4." in html and "Tab. 1 (radial error" in html and "Verdict" in html
+
+
+def test_rebuild_gives_identical_data(built, tmp_path):
+    workdir, configfile, _ = built
+    res = snakemake(tmp_path, configfile)
+    assert res.returncode == 0, res.stderr
+    files = sorted(p.relative_to(workdir) for p in (workdir / "data").rglob("*") if p.is_file())
+    assert len(files) >= 9
+    for rel in files:
+        assert (tmp_path / rel).read_bytes() == (workdir / rel).read_bytes(), rel
 
 
 def test_second_run_does_nothing(built):
@@ -103,7 +135,7 @@ def test_figure_setting_reruns_only_figures_and_report(built, tmp_path):
     changed = {**cfg, "figures": {**cfg["figures"], "dpi": cfg["figures"]["dpi"] + 1}}
     other = tmp_path / "dpi.yaml"
     other.write_text(yaml.safe_dump(changed, sort_keys=False))
-    assert planned_rules(workdir, other) == {"fig3", "report"}
+    assert planned_rules(workdir, other) == {"fig3", "fig4", "report"}
 
 
 def test_scenario_setting_reruns_downstream(built, tmp_path):
@@ -111,7 +143,15 @@ def test_scenario_setting_reruns_downstream(built, tmp_path):
     changed = {**cfg, "scenario": {**cfg["scenario"], "heading_deg": 10}}
     other = tmp_path / "heading.yaml"
     other.write_text(yaml.safe_dump(changed, sort_keys=False))
-    assert planned_rules(workdir, other) == {"scenario", "measure", "track", "fig3", "report"}
+    assert planned_rules(workdir, other) == {
+        "scenario",
+        "measure",
+        "track",
+        "metrics",
+        "fig3",
+        "fig4",
+        "report",
+    }
 
 
 def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
@@ -190,13 +230,13 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
         assert res.returncode == 0, res.stderr
 
     edit("plots.py")
-    assert planned() == {"fig3", "report"}
+    assert planned() == {"fig3", "fig4", "report"}
     build()
     edit("particle.py")
-    assert planned() == {"track"}
+    assert planned() == {"track", "metrics", "fig4", "report"}
     build()
     edit("scenario.py")
-    assert planned() == {"scenario", "measure", "track", "fig3", "report"}
+    assert planned() == {"scenario", "measure", "track", "metrics", "fig3", "fig4", "report"}
 
 
 def test_cli_rebuild_is_byte_identical(built, tmp_path):

@@ -189,3 +189,50 @@ def error_bands(errors: np.ndarray, per_run_rmse: np.ndarray) -> dict[str, np.nd
     index = int(order[(order.size - 1) // 2])
     p05, median, p95 = np.percentile(errors, [5, 50, 95], axis=0)
     return {"run": errors[index], "median": median, "p05": p05, "p95": p95, "index": index}
+
+
+def fraction_below(
+    errors: np.ndarray, t: np.ndarray, threshold: float, start: float = 0.0
+) -> np.ndarray:
+    """Per run, the fraction of samples from ``start`` (s) on with |error| below ``threshold``."""
+    sel = t - t[0] >= start
+    return np.mean(np.abs(errors[:, sel]) < threshold, axis=-1)
+
+
+def join_max_error(
+    errors: np.ndarray, t: np.ndarray, starts: np.ndarray, window: float
+) -> np.ndarray:
+    """Per run, the largest |error| within ``window`` s after any segment join (not the start)."""
+    sel = np.zeros(t.shape, dtype=bool)
+    for s in np.asarray(starts)[1:]:
+        sel |= (t >= s) & (t < s + window)
+    return np.max(np.abs(errors[:, sel]), axis=-1)
+
+
+def identified_bands(params: np.ndarray) -> dict[str, np.ndarray]:
+    """Median and 5-95% band over runs of the (a, b) in use, per axis: (2 axes, 2 params, T)."""
+    p05, median, p95 = np.percentile(params, [5, 50, 95], axis=0)
+    return {
+        "p05": np.moveaxis(p05, -1, 1),
+        "median": np.moveaxis(median, -1, 1),
+        "p95": np.moveaxis(p95, -1, 1),
+    }
+
+
+def errors_in_variables(z: np.ndarray, truth: np.ndarray, h: float) -> dict[str, float]:
+    """The raw-sample regression's bias (NOTES.md): batch LS of eq. (10), no forgetting.
+
+    On the measurement noise alone (z - truth) and on the measurements themselves (signal plus
+    noise), pooled over runs and both axes; the prediction is a = 5 / (16 h).
+    """
+    from . import identify
+
+    out = {"predicted_a": 5.0 / (16.0 * h)}
+    for name, series in (("noise_only", z - truth[None]), ("measurements", z)):
+        phi, lam = identify.regressors(series, h)
+        v = identify.weighted_least_squares(phi.reshape(-1), lam.reshape(-1, 2), 1.0)
+        out[f"{name}_a"], out[f"{name}_b"] = float(v[0]), float(v[1])
+    clean_phi, clean_lam = identify.regressors(np.broadcast_to(truth, z.shape), h)
+    v = identify.weighted_least_squares(clean_phi.reshape(-1), clean_lam.reshape(-1, 2), 1.0)
+    out["clean_a"], out["clean_b"] = float(v[0]), float(v[1])
+    return out

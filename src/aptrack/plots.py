@@ -169,6 +169,50 @@ def fig4_tracking_error(bands: dict, segment_starts: Iterable[float], fov: float
     return fig
 
 
+def fig_identification(
+    t: np.ndarray, bands: dict, segment_starts: Iterable[float], a_bounds: Iterable[float]
+) -> Figure:
+    """The identified (a, b) in use against time: median and 5-95% band over runs, per axis.
+
+    Parameters
+    ----------
+    t
+        Sample times, s.
+    bands
+        ``median``, ``p05``, ``p95`` of shape (2 axes, 2 params, T) (see
+        :func:`aptrack.evaluate.identified_bands`).
+    segment_starts
+        Segment start times, s.
+    a_bounds
+        The bounds a was held in, 1/s (drawn dashed).
+    """
+    fig, axes = plt.subplots(2, 2, figsize=(12, 5.5), sharex=True, layout="constrained")
+    for row, param in enumerate(("a / (1/s)", "b / (rad/s$^3$)")):
+        for col, axis in enumerate(("azimuth", "pitch")):
+            ax = axes[row, col]
+            ax.fill_between(
+                t,
+                bands["p05"][col, row],
+                bands["p95"][col, row],
+                color="#CC79A7",
+                alpha=0.3,
+                lw=0,
+                label="5-95% over runs",
+            )
+            ax.plot(t, bands["median"][col, row], color="#CC79A7", lw=1, label="median")
+            if row == 0:
+                for bound in a_bounds:
+                    ax.axhline(bound, color="k", lw=0.8, ls="--")
+            _mark_segments(ax, segment_starts)
+            ax.set_ylabel(param)
+            ax.set_title(f"{axis}: identified {param.split()[0]}", fontsize=10)
+            ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t / s")
+    axes[0, 0].legend(fontsize=8)
+    return fig
+
+
 def save(fig: Figure, stem: str | Path, dpi: int = 150) -> list[Path]:
     """Save ``fig`` as ``stem.png`` and ``stem.svg`` without timestamps; return the paths."""
     stem = Path(stem)

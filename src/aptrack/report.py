@@ -180,3 +180,213 @@ def _kernel_manager():
             return [sys.executable, "-m", "ipykernel_launcher", "-f", self.connection_file]
 
     return ThisPythonKernel
+
+
+def fmt(x: float, digits: int = 2) -> str:
+    """A number for prose and tables: fixed decimals, no trailing noise."""
+    return f"{x:.{digits}f}"
+
+
+def with_ci(mean: float, lo: float, hi: float, digits: int = 2) -> str:
+    """``mean [lo, hi]`` with the given decimals."""
+    return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def tab1_table(tab1: list[dict[str, str]], ratios: list[dict[str, str]], axis: str) -> list[dict]:
+    """Tab. 1 side by side: paper vs ours for both trackers, and the Kalman / PF ratio."""
+    ratio = {
+        r["indicator"]: r
+        for r in ratios
+        if r["numerator"] == "kalman" and r["denominator"] == "rls_pf" and r["axis"] == axis
+    }
+    rows = []
+    labels = {p["indicator"]: (p["label"], p["unit"]) for p in paper_tab1()}
+    for ind in [r["indicator"] for r in tab1 if r["tracker"] == "rls_pf"]:
+        pf = next(r for r in tab1 if r["indicator"] == ind and r["tracker"] == "rls_pf")
+        kf = next(r for r in tab1 if r["indicator"] == ind and r["tracker"] == "kalman")
+        r = ratio[ind]
+        label, unit = labels[ind]
+        rows.append(
+            {
+                "indicator": f"{label} / {unit}",
+                "PF paper": pf["paper"],
+                "PF ours [95% CI]": with_ci(
+                    float(pf["mean"]), float(pf["ci_low"]), float(pf["ci_high"])
+                ),
+                "Kalman paper": kf["paper"],
+                "Kalman ours [95% CI]": with_ci(
+                    float(kf["mean"]), float(kf["ci_low"]), float(kf["ci_high"])
+                ),
+                "Kalman/PF paper": fmt(float(kf["paper"]) / float(pf["paper"])),
+                "Kalman/PF ours [95% CI]": with_ci(
+                    float(r["ratio"]), float(r["ci_low"]), float(r["ci_high"])
+                ),
+            }
+        )
+    return rows
+
+
+def ratio_verdict(lo: float, hi: float) -> str:
+    """Whether a Kalman / PF ratio's CI says the PF is better (> 1), worse (< 1) or neither."""
+    if lo > 1.0:
+        return "PF better"
+    if hi < 1.0:
+        return "Kalman better"
+    return "no significant difference"
+
+
+def claims(
+    ratios: list[dict[str, str]],
+    summary: list[dict[str, str]],
+    extra: Mapping[str, Any],
+    axis: str,
+    fov_mrad: float,
+) -> list[dict[str, str]]:
+    """The paper's claims, each with our evidence and a verdict (reproduced, partly, not).
+
+    Parameters
+    ----------
+    ratios, summary
+        Rows of ``data/ratios.csv`` and ``data/indicators.csv``.
+    extra
+        Measured facts for the claims that Tab. 1 does not cover: ``below2`` (mean fraction of
+        samples with radial error < 2 mrad for rls_pf after the first second), ``join_max``
+        (mean over runs of the largest error within the window after the joins, mrad, per
+        tracker), ``join_window`` (s).
+    """
+
+    def ratio(num, den, ind):
+        return next(
+            r
+            for r in ratios
+            if (r["numerator"], r["denominator"], r["axis"], r["indicator"])
+            == (num, den, axis, ind)
+        )
+
+    def mean(tracker, ind):
+        return next(
+            r for r in summary if (r["tracker"], r["axis"], r["indicator"]) == (tracker, axis, ind)
+        )
+
+    inds = ("error_margin", "rmse", "response_time", "lose_tracking")
+    verdicts = [
+        ratio_verdict(
+            float(ratio("kalman", "rls_pf", i)["ci_low"]),
+            float(ratio("kalman", "rls_pf", i)["ci_high"]),
+        )
+        for i in inds
+    ]
+    n_better = verdicts.count("PF better")
+    rows = [
+        {
+            "claim": "Tab. 1: the PF with identification beats the Kalman filter on all four "
+            "indicators",
+            "evidence": "; ".join(f"{i}: {v}" for i, v in zip(inds, verdicts, strict=True)),
+            "verdict": "reproduced"
+            if n_better == 4
+            else ("partly" if n_better else "not reproduced"),
+        }
+    ]
+    pf_lose = mean("rls_pf", "lose_tracking")
+    kf_lose = mean("kalman", "lose_tracking")
+    rows.append(
+        {
+            "claim": "the PF loses lock for 1.5 s, the Kalman filter for 13.7 s (3 mrad FOV)",
+            "evidence": f"rls_pf {fmt(float(pf_lose['mean']))} s, kalman "
+            f"{fmt(float(kf_lose['mean']))} s (means over {pf_lose['runs']} runs)",
+            "verdict": "reproduced"
+            if float(kf_lose["ci_low"]) > 5 * max(float(pf_lose["ci_high"]), 0.1)
+            else "not reproduced",
+        }
+    )
+    below2 = float(extra["below2"])
+    rows.append(
+        {
+            "claim": "with the method the error is generally less than 2 mrad",
+            "evidence": f"{fmt(100 * below2, 1)}% of samples after the first second have a "
+            f"{axis} error below 2 mrad",
+            "verdict": "reproduced"
+            if below2 >= 0.9
+            else ("partly" if below2 >= 0.5 else "not reproduced"),
+        }
+    )
+    join = extra["join_max"]
+    rows.append(
+        {
+            "claim": f"when the motion form changes the error stays within {fov_mrad:g} mrad",
+            "evidence": f"largest {axis} error in the {extra['join_window']:g} s after each "
+            f"join: rls_pf {fmt(join['rls_pf'])} mrad, kalman {fmt(join['kalman'])} mrad "
+            "(mean over runs)",
+            "verdict": "reproduced" if join["rls_pf"] <= fov_mrad else "not reproduced",
+        }
+    )
+    ident = ratio("rls_pf_fixed", "rls_pf", "rmse")
+    rows.append(
+        {
+            "claim": "identification of (a, b) improves the tracking (the method's premise)",
+            "evidence": "RMSE with identification off / on (rls_pf_fixed / rls_pf): "
+            + with_ci(float(ident["ratio"]), float(ident["ci_low"]), float(ident["ci_high"])),
+            "verdict": {"PF better": "reproduced", "Kalman better": "not reproduced"}.get(
+                ratio_verdict(float(ident["ci_low"]), float(ident["ci_high"])), "not reproduced"
+            ),
+        }
+    )
+    return rows
+
+
+def summary_text(
+    claim_rows: list[dict[str, str]],
+    ratios: list[dict[str, str]],
+    axis: str,
+    runs: int,
+    h: float,
+    eiv: Mapping[str, float],
+) -> str:
+    """The report's opening paragraph, verdict first, written from the data."""
+    verdicts = [r["verdict"] for r in claim_rows]
+    ident = next(
+        r
+        for r in ratios
+        if (r["numerator"], r["denominator"], r["axis"], r["indicator"])
+        == ("rls_pf_fixed", "rls_pf", axis, "rmse")
+    )
+    lo, hi = float(ident["ci_low"]), float(ident["ci_high"])
+    ident_text = with_ci(float(ident["ratio"]), lo, hi)
+    ident_meaning = {
+        "PF better": "the identification helps",
+        "Kalman better": "the identification hurts",
+    }.get(ratio_verdict(lo, hi), "no significant effect of the identification")
+    rm = next(
+        r
+        for r in ratios
+        if (r["numerator"], r["denominator"], r["axis"], r["indicator"])
+        == ("kalman", "rls_pf", axis, "rmse")
+    )
+    return (
+        f"**Verdict: Tab. 1's claim is {claim_rows[0]['verdict']}.** Over {runs} Monte Carlo "
+        f"runs of the paper's maneuver (every tracker on the same noise), the Kalman / PF ratio "
+        f"of the {axis} RMSE is "
+        f"{with_ci(float(rm['ratio']), float(rm['ci_low']), float(rm['ci_high']))}, where the "
+        f"paper's Tab. 1 implies 2.50. Of the {len(claim_rows)} claims checked below, "
+        f"{verdicts.count('reproduced')} are reproduced, {verdicts.count('partly')} partly and "
+        f"{verdicts.count('not reproduced')} not. The raw-sample regression behind the "
+        f"identification is biased towards a = 5/(16 h) = {5 / (16 * h):.1f} 1/s by the "
+        f"measurement noise (measured here: {eiv['measurements_a']:.1f} 1/s); with the "
+        f"identification switched off, the PF's RMSE changes by a factor of {ident_text} "
+        f"(rls_pf_fixed / rls_pf): {ident_meaning}."
+    )
+
+
+def eiv_text(eiv: Mapping[str, float]) -> str:
+    """The errors-in-variables paragraph of the diagnostics, from the measured estimates."""
+    return (
+        "**The raw-sample regression is biased by errors in variables.** Batch least squares of "
+        f"eq. (10) (no forgetting) over all runs and both axes gives a = {eiv['noise_only_a']:.2f}"
+        f" 1/s on the measurement noise alone and a = {eiv['measurements_a']:.2f} 1/s on the "
+        f"measurements, against the predicted limit 5/(16 h) = {eiv['predicted_a']:.2f} 1/s; on "
+        f"the noiseless angles it gives a = {eiv['clean_a']:.3f} 1/s. Phi and lambda1 share "
+        "samples, so their noises are correlated and the estimate converges to the ratio of "
+        "their covariances whatever the trajectory: a large positive (unstable) a, which "
+        "`trackers.a_bounds` keeps out of the transition. The figure shows the (a, b) the PF "
+        "actually used."
+    )
