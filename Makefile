@@ -46,7 +46,8 @@ $(LABSTAMP): environment-lab.txt $(STAMP)
 
 lab: $(LABSTAMP)
 	$(BIN)/jupytext --sync notebooks/report.py
-	$(RUN) $(LAB)/bin/jupyter lab notebooks/report.ipynb
+	$(RUN) $(LAB)/bin/jupyter lab --no-browser $(if $(filter 0,$(shell id -u)),--allow-root) \
+		notebooks/report.ipynb
 
 clean:
 	rm -rf data/scenario.csv data/tracks data/*.csv figures report logs .snakemake
