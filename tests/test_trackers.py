@@ -87,19 +87,33 @@ def test_kalman_is_a_real_filter():
     assert rmse_filter < 0.6 * rmse_meas
 
 
+def _pf_kf_distance(z, n, **kw):
+    kf = trackers.track(z, H, "kalman", **kw)
+    pf = trackers.track(z, H, "rls_pf", seed=7, n_particles=n, **kw)
+    return np.sqrt(np.mean((pf.filtered[..., 0] - kf.filtered[..., 0]) ** 2))
+
+
 def test_pf_converges_to_the_kalman_filter():
-    """With fixed (a, b) = (0, 0) rls_pf is a bootstrap PF on the model that kalman solves
-    exactly: the distance between their posterior means shrinks as N grows."""
+    """With fixed (a, b) = (0, 0) rls_pf is a particle filter on the linear-Gaussian model that
+    kalman solves exactly: the distance between their posterior means shrinks as N grows.
+
+    The default (regularised) PF: its kernel jitter adds a bias that shrinks like h_opt^2, i.e.
+    N^(-2/7) (a factor 0.52 per decade) on top of the N^(-1/2) Monte Carlo error; ask for 0.7.
+    """
+    _, z = smooth_series(300, 2, 3)
+    kw = {"fixed_params": (0.0, 0.0)}
+    diffs = [_pf_kf_distance(z, n, **kw) for n in (500, 5000, 50000)]
+    assert diffs[1] < 0.7 * diffs[0] and diffs[2] < 0.7 * diffs[1], diffs
+    assert diffs[2] < 0.05 * SIGMA, diffs
+
+
+def test_plain_bootstrap_pf_converges_at_the_monte_carlo_rate():
+    # Without regularisation the error is Monte Carlo only, N^(-1/2): 3.2 per decade; ask for 2.
+    # (From 5000 particles: at 500 the plain filter can collapse, see trackers._regularise.)
     _, z = smooth_series(150, 2, 3)
     kw = {"fixed_params": (0.0, 0.0), "process_noise": 1e-2, "regularisation": 0.0}
-    kf = trackers.track(z, H, "kalman", **kw)
-    diffs = []
-    for n in (500, 5000, 50000):
-        pf = trackers.track(z, H, "rls_pf", seed=7, n_particles=n, **kw)
-        diffs.append(np.sqrt(np.mean((pf.filtered[..., 0] - kf.filtered[..., 0]) ** 2)))
-    # Monte Carlo error falls as N^-1/2: a factor of 3.2 per decade; ask for 2.
-    assert diffs[1] < diffs[0] / 2 and diffs[2] < diffs[1] / 2, diffs
-    assert diffs[2] < 0.05 * SIGMA, diffs
+    diffs = [_pf_kf_distance(z, n, **kw) for n in (5000, 50000)]
+    assert diffs[1] < diffs[0] / 2 and diffs[1] < 0.05 * SIGMA, diffs
 
 
 def test_batched_pf_equals_single_runs_given_the_children():
