@@ -97,10 +97,33 @@ rule measure:
         "python -m aptrack measure --scenario {input.scenario:q} --out {output:q} > {log:q} 2>&1"
 
 
+def tuned(variant):
+    return CFG["variants"][variant].get("process_noise") == "tuned"
+
+
+rule tune:
+    input:
+        code("evaluate.py", "trackers.py", "model.py", "identify.py", "measure.py", "store.py"),
+        scenario="data/scenario.csv",
+    output:
+        "data/tuning.csv",
+    params:
+        cfg=sections("seed", "scenario", "measurement", "trackers", "tuning", "variants", "metrics"),
+    log:
+        "logs/tune.log",
+    benchmark:
+        "logs/benchmarks/tune.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack tune --scenario {input.scenario:q} --out {output:q} > {log:q} 2>&1"
+
+
 rule track:
     input:
         code("trackers.py", "model.py", "identify.py", "particle.py", "measure.py", "store.py"),
         measurements="data/measurements.npz",
+        tuning=lambda w: ["data/tuning.csv"] if tuned(w.variant) else [],
     output:
         "data/tracks/{variant}.npz",
     wildcard_constraints:
@@ -109,6 +132,7 @@ rule track:
         cfg=lambda w: aptrack_config.section_json(
             {**CFG, "variant": CFG["variants"][w.variant]}, "seed", "scenario", "trackers", "variant"
         ),
+        tuning=lambda w, input: f"--tuning {input.tuning[0]}" if input.tuning else "",
     log:
         "logs/track/{variant}.log",
     benchmark:
@@ -117,7 +141,7 @@ rule track:
         ENV
     shell:
         "python -m aptrack track --variant {wildcards.variant} --measurements {input.measurements:q}"
-        " --out {output:q} > {log:q} 2>&1"
+        " {params.tuning} --out {output:q} > {log:q} 2>&1"
 
 
 rule metrics:

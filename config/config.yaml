@@ -45,6 +45,11 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   regularisation: 1.0  # regularised PF (Musso, Oudjane & Le Gland 2001): a Gaussian-kernel jitter after each resampling at this multiple of the optimal bandwidth; without it a process noise this small lets the resampled copies collapse and the PF diverge in the initial transient (0 = the plain bootstrap PF)
   pf_process_noise: null  # the PF's own process noise PSD, rad^2/s^5; null = process_noise, the same model as the Kalman filter
 
+tuning:  # the tuned-fair baseline: a stated, tracker-blind rule, applied on runs never used for Tab. 1
+  runs: 20  # held-out noise realisations (their own seed stream) the grid is scored on
+  variant: kalman  # the tracker tuned: the paper's Kalman baseline, model unchanged
+  process_noise_grid: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1]  # q candidates, rad^2/s^5, a decade apart; the smallest mean radial RMSE wins
+
 monte_carlo:
   runs: 100  # independent measurement-noise realisations per tracker, every tracker on the same ones (paired): a 95% CI of about +-0.2 standard deviations
 
@@ -53,6 +58,7 @@ variants:  # the trackers the pipeline runs: a method and overrides of the track
   kalman: {method: kalman}  # the paper's baseline: a constant-acceleration Kalman filter
   rls_kf: {method: rls_kf}  # the same identification driving a Kalman filter: what the particle filter adds
   rls_pf_fixed: {method: rls_pf, fixed_params: [0.0, 0.0]}  # the paper's PF with identification off: what the identification adds
+  kalman_tuned: {method: kalman, process_noise: tuned}  # the Kalman baseline with q chosen by the tuning rule above: does the advantage survive a tuned baseline?
 
 metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
   fov_mrad: 3.0  # the fine-tracking field of view, mrad: the paper's 3 mrad, taken as the error radius (lock while |error| <= fov), since the paper compares error margins with it directly
@@ -68,6 +74,7 @@ metrics:  # Tab. 1's indicators, which the paper names but does not define (defi
     - [kalman, rls_kf]  # what identification brings inside a Kalman filter
     - [rls_pf_fixed, rls_pf]  # what identification brings inside the PF
     - [rls_kf, rls_pf]  # what the particle filter brings given the same identification
+    - [kalman_tuned, rls_pf]  # the comparison against the tuned-fair baseline
 
 figures:
   dpi: 150  # resolution of the PNG figures (the SVGs are vector)

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: aptrack configuration (config/config.yaml). Non-finite numbers are rejected by aptrack.config before this schema is applied.
 type: object
 additionalProperties: false
-required: [seed, scenario, measurement, trackers, monte_carlo, variants, metrics, figures]
+required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, metrics, figures]
 $defs:
   pair:
     type: array
@@ -13,7 +13,10 @@ $defs:
     type: object
     properties:
       meas_std: {$ref: "#/$defs/positive"}
-      process_noise: {type: number, minimum: 0}
+      process_noise:
+        oneOf:
+          - {type: number, minimum: 0}
+          - {const: tuned}
       process_noise_model: {enum: [held, exact]}
       prior_std:
         type: array
@@ -125,6 +128,17 @@ properties:
     $ref: "#/$defs/tracker_params"
     unevaluatedProperties: false
     required: [meas_std, process_noise, process_noise_model, prior_std, n_particles, resampling, resample_threshold, forgetting, alpha, identify_from, rls_prior, rls_prior_std, rls_windup_factor, a_bounds, b_bounds, fixed_params, kalman_params, regularisation, pf_process_noise]
+  tuning:
+    type: object
+    additionalProperties: false
+    required: [runs, variant, process_noise_grid]
+    properties:
+      runs: {type: integer, minimum: 1, maximum: 10000}
+      variant: {type: string}
+      process_noise_grid:
+        type: array
+        minItems: 2
+        items: {type: number, exclusiveMinimum: 0}
   monte_carlo:
     type: object
     additionalProperties: false

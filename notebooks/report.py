@@ -207,6 +207,24 @@ display(
 )
 
 # %% [markdown]
+# ## A tuned-fair baseline
+# The paper does not say how its Kalman filter was tuned. Beside the paper-like `kalman` (the
+# shared default process noise), `kalman_tuned` takes the process noise that gives the smallest
+# mean RMSE over a grid, scored on held-out runs that Tab. 1 never sees (the rule is blind to
+# the PF).
+
+# %%
+tuning = report.read_csv("data/tuning.csv")
+display(
+    report.table(
+        [{**r, "chosen": "yes" if r["chosen"] == "1" else ""} for r in tuning],
+        {"process_noise": "q / (rad^2/s^5)", "rmse_mrad": "mean RMSE / mrad", "chosen": "chosen"},
+        caption=f"Kalman process-noise grid on {cfg['tuning']['runs']} held-out runs ({AXIS} RMSE)",
+    )
+)
+display(Markdown(report.tuned_text(ratios, AXIS)))
+
+# %% [markdown]
 # ## Identification diagnostics
 
 # %%

@@ -28,6 +28,8 @@ def tiny_config(base: dict) -> dict:
     scn["duration_s"] = 12
     cfg["monte_carlo"]["runs"] = 2
     cfg["trackers"]["n_particles"] = 100
+    cfg["tuning"]["runs"] = 2
+    cfg["tuning"]["process_noise_grid"] = [1e-6, 1e-4, 1e-2]
     return cfg
 
 

@@ -69,6 +69,25 @@ def tracker_params(cfg: dict, variant: str) -> tuple[str, dict]:
     return method, {**cfg["trackers"], **spec}
 
 
+def _cmd_tune(args: argparse.Namespace, cfg: dict) -> None:
+    from . import evaluate, measure, scenario, store
+
+    scn = scenario.load(args.scenario, cfg["scenario"])
+    data = measure.measurements(scn, cfg, held_out=True)
+    method, params = tracker_params(cfg, cfg["tuning"]["variant"])
+    params = {k: v for k, v in params.items() if v != "tuned"}
+    rows = evaluate.tune_process_noise(data, cfg, method, params)
+    with atomic_path(args.out) as tmp:
+        store.save_csv(tmp, rows)
+
+
+def tuned_process_noise(path: str) -> float:
+    """The q chosen by the tuning stage (``data/tuning.csv``)."""
+    from . import report
+
+    return next(float(r["process_noise"]) for r in report.read_csv(path) if r["chosen"] == "1")
+
+
 def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
     import time
 
@@ -77,6 +96,12 @@ def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
     from . import measure, store, trackers
 
     method, params = tracker_params(cfg, args.variant)
+    if params.get("process_noise") == "tuned":
+        if not args.tuning:
+            raise config_mod.ConfigError(
+                f"variants.{args.variant}.process_noise", "'tuned' needs the tuning stage's file"
+            )
+        params["process_noise"] = tuned_process_noise(args.tuning)
     data = store.load_npz(args.measurements)
     _, seed = measure.streams(int(cfg["seed"]))
     start = time.process_time()
@@ -176,6 +201,7 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "validate": (_cmd_validate, "check a config file and print its hash"),
     "scenario": (_cmd_scenario, "sample the paper's maneuver (Sec. 3) to CSV"),
     "measure": (_cmd_measure, "add each Monte Carlo run's sensor noise to the true angles"),
+    "tune": (_cmd_tune, "choose the tuned baseline's process noise on held-out runs"),
     "track": (_cmd_track, "run one tracker variant on every Monte Carlo run"),
     "metrics": (_cmd_metrics, "Tab. 1's indicators of every run, their CIs and paired ratios"),
     "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
@@ -204,6 +230,10 @@ def parser() -> argparse.ArgumentParser:
             s.add_argument("--variant", required=True, help="a key of the config's variants")
             s.add_argument("--measurements", required=True, help="measurements .npz")
             s.add_argument("--out", required=True, help="track .npz to write")
+            s.add_argument("--tuning", help="the tuning stage's CSV (for process_noise: tuned)")
+        if name == "tune":
+            s.add_argument("--scenario", required=True, help="scenario CSV")
+            s.add_argument("--out", required=True, help="tuning CSV to write")
         if name == "metrics":
             s.add_argument("--measurements", required=True, help="measurements .npz")
             s.add_argument("--tracks", nargs="+", required=True, help="track .npz files")

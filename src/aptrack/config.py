@@ -140,6 +140,10 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
                 f"upper bound {upper} 1/s times h = {scn['h']} s exceeds 1: the model would grow "
                 "by more than e per step and overflow",
             )
+    if cfg["tuning"]["variant"] not in cfg["variants"]:
+        raise ConfigError("tuning.variant", f"{cfg['tuning']['variant']!r} is not a variant")
+    if cfg["trackers"]["process_noise"] == "tuned":
+        raise ConfigError("trackers.process_noise", "'tuned' is for a variant, not the default")
     for name in ("rls_pf", "kalman"):
         if name not in cfg["variants"]:
             raise ConfigError("variants", f"Tab. 1 needs a variant named {name!r}")

@@ -24,7 +24,14 @@ def streams(seed: int) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
     return meas, trackers
 
 
-def measurements(scn: Scenario, cfg: Mapping[str, Any]) -> dict[str, np.ndarray]:
+def tuning_stream(seed: int) -> np.random.SeedSequence:
+    """A third root, for the held-out runs a baseline is tuned on (never used for Tab. 1)."""
+    return np.random.SeedSequence(seed).spawn(3)[2]
+
+
+def measurements(
+    scn: Scenario, cfg: Mapping[str, Any], held_out: bool = False
+) -> dict[str, np.ndarray]:
     """Noisy measurements of both axes for every Monte Carlo run.
 
     Parameters
@@ -32,7 +39,9 @@ def measurements(scn: Scenario, cfg: Mapping[str, Any]) -> dict[str, np.ndarray]
     scn
         The scenario (true angles).
     cfg
-        The whole validated config (``seed``, ``measurement``, ``monte_carlo``).
+        The whole validated config (``seed``, ``measurement``, ``monte_carlo``, ``tuning``).
+    held_out
+        Draw the tuning runs (``tuning.runs`` of them, from :func:`tuning_stream`) instead.
 
     Returns
     -------
@@ -40,9 +49,9 @@ def measurements(scn: Scenario, cfg: Mapping[str, Any]) -> dict[str, np.ndarray]
         ``t`` (T,), ``truth`` (2, T), ``z`` (R, 2, T) in rad, axes in :data:`AXES` order.
     """
     truth = np.stack([scn.azimuth, scn.elevation])
-    runs = int(cfg["monte_carlo"]["runs"])
+    runs = int(cfg["tuning"]["runs"] if held_out else cfg["monte_carlo"]["runs"])
     sigma = float(cfg["measurement"]["meas_std_mrad"]) * 1e-3
-    meas_root, _ = streams(int(cfg["seed"]))
+    meas_root = tuning_stream(int(cfg["seed"])) if held_out else streams(int(cfg["seed"]))[0]
     noise = np.stack(
         [np.random.default_rng(s).standard_normal(truth.shape) for s in meas_root.spawn(runs)]
     )

@@ -390,3 +390,23 @@ def eiv_text(eiv: Mapping[str, float]) -> str:
         "`trackers.a_bounds` keeps out of the transition. The figure shows the (a, b) the PF "
         "actually used."
     )
+
+
+def tuned_text(ratios: list[dict[str, str]], axis: str) -> str:
+    """Whether Tab. 1's comparison changes against the tuned baseline, from the ratios."""
+    parts = []
+    for ind in ("rmse", "error_margin", "lose_tracking"):
+        row = next(
+            (
+                r
+                for r in ratios
+                if (r["numerator"], r["denominator"], r["axis"], r["indicator"])
+                == ("kalman_tuned", "rls_pf", axis, ind)
+            ),
+            None,
+        )
+        if row is None:
+            return "No `kalman_tuned` / `rls_pf` ratio is configured (`metrics.ratios`)."
+        lo, hi = float(row["ci_low"]), float(row["ci_high"])
+        parts.append(f"{ind} {with_ci(float(row['ratio']), lo, hi)} ({ratio_verdict(lo, hi)})")
+    return "Tuned Kalman / PF, paired over the Tab. 1 runs: " + "; ".join(parts) + "."
