@@ -35,6 +35,7 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   forgetting: 0.99  # forgetting factor r of eq. (9): a memory of 1/(1-r) = 100 samples (2 s), shorter than every segment (5-30 s) and long enough to average the noise
   alpha: 1.0  # alpha of eq. (9): scales every weight alike and cancels out of eq. (10)
   identify_from: measurements  # what feeds eq. (5)-(6): the raw measured angles, the paper's "sequence dynamic observation X(k)"; filtered = the filter's own estimates
+  estimator: ls  # how eq. (10) is solved: ls = the paper's weighted least squares (recursive); iv = instrumental variables, free of the raw samples' errors-in-variables bias
   rls_prior: [0.0, 0.0]  # (a, b) before identification: the constant-acceleration model, the Kalman baseline's
   rls_prior_std: [1.0, 0.01]  # prior std of (a, b), 1/s and rad/s^3: Singer time constants of order 1 s, jerk of order 10 mrad/s^3 (5x the path's largest); the RLS prior covariance follows from it and the sensor noise
   rls_windup_factor: 1.0  # wind-up guard: no eigenvalue of the RLS covariance above this times the prior's largest (never less certain than before any data)
@@ -58,6 +59,7 @@ variants:  # the trackers the pipeline runs: a method and overrides of the track
   kalman: {method: kalman}  # the paper's baseline: a constant-acceleration Kalman filter
   rls_kf: {method: rls_kf}  # the same identification driving a Kalman filter: what the particle filter adds
   rls_pf_fixed: {method: rls_pf, fixed_params: [0.0, 0.0]}  # the paper's PF with identification off: what the identification adds
+  rls_pf_iv: {method: rls_pf, estimator: iv}  # the paper's method with a bias-free identification (instrumental variables): does the idea work once the bias is gone?
   kalman_tuned: {method: kalman, process_noise: tuned}  # the Kalman baseline with q chosen by the tuning rule above: does the advantage survive a tuned baseline?
 
 metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
@@ -75,6 +77,7 @@ metrics:  # Tab. 1's indicators, which the paper names but does not define (defi
     - [rls_pf_fixed, rls_pf]  # what identification brings inside the PF
     - [rls_kf, rls_pf]  # what the particle filter brings given the same identification
     - [kalman_tuned, rls_pf]  # the comparison against the tuned-fair baseline
+    - [kalman, rls_pf_iv]  # the paper's comparison with the bias-free identification
 
 figures:
   dpi: 150  # resolution of the PNG figures (the SVGs are vector)

@@ -29,6 +29,7 @@ $defs:
       forgetting: {type: number, exclusiveMinimum: 0, maximum: 1}
       alpha: {$ref: "#/$defs/positive"}
       identify_from: {enum: [measurements, filtered]}
+      estimator: {enum: [ls, iv]}
       rls_prior: {$ref: "#/$defs/pair"}
       rls_prior_std:
         type: array
@@ -127,7 +128,7 @@ properties:
   trackers:
     $ref: "#/$defs/tracker_params"
     unevaluatedProperties: false
-    required: [meas_std, process_noise, process_noise_model, prior_std, n_particles, resampling, resample_threshold, forgetting, alpha, identify_from, rls_prior, rls_prior_std, rls_windup_factor, a_bounds, b_bounds, fixed_params, kalman_params, regularisation, pf_process_noise]
+    required: [meas_std, process_noise, process_noise_model, prior_std, n_particles, resampling, resample_threshold, forgetting, alpha, identify_from, estimator, rls_prior, rls_prior_std, rls_windup_factor, a_bounds, b_bounds, fixed_params, kalman_params, regularisation, pf_process_noise]
   tuning:
     type: object
     additionalProperties: false

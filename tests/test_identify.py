@@ -441,3 +441,51 @@ def test_rls_prior_and_properties() -> None:
         ForgettingRLS(0.9, prior_cov=[[1.0, 2.0], [2.0, 1.0]])
     with pytest.raises(ValueError, match="prior_cov"):
         ForgettingRLS(0.9, prior_cov=0.0)
+
+
+def test_instrumental_variables_recover_clean_parameters():
+    from aptrack.identify import ForgettingIV, regressors
+
+    a, b, h = -0.5, 0.2, 0.05
+    x = _iv_clean_series(a, b, h, 400)
+    phi, lam = regressors(x, h)
+    scale = 1.0 / (8.0 * h**3)
+    iv = ForgettingIV(0.99, prior_cov=1e6)
+    for k in range(6, phi.size):
+        theta = iv.update(phi[k] * scale, lam[k] * scale, lam[k - 6] * scale)
+    z = a * h
+    kappa = 1 + z / 8 + 7 * z**2 / 24
+    np.testing.assert_allclose(theta, [kappa * a, kappa * b], rtol=1e-4)
+
+
+def test_recursive_iv_ends_at_the_batch_iv_estimate():
+    from aptrack.identify import ForgettingIV, regressors
+
+    h = 0.05
+    x = _iv_clean_series(-0.5, 0.2, h, 300, x3=5.0)
+    rng = np.random.default_rng(3)
+    phi, lam = regressors(x + 1e-4 * rng.standard_normal(x.size), h)
+    scale = 1.0 / (8.0 * h**3)
+    phi, lam = phi * scale, lam * scale
+    iv = ForgettingIV(1.0, prior_cov=1e12)
+    for k in range(6, phi.size):
+        theta = iv.update(phi[k], lam[k], lam[k - 6])
+    zeta, lam_now = lam[:-6], lam[6:]
+    batch = np.linalg.solve(zeta.T @ lam_now, zeta.T @ phi[6:])
+    # The unsymmetric IV recursion loses a few more digits than RLS does: 1e-4, not 1e-8.
+    np.testing.assert_allclose(theta, batch, rtol=1e-4)
+
+
+def _iv_clean_series(a, b, h, n, x3=2.0):
+    from scipy.linalg import expm
+
+    aug = np.zeros((4, 4))
+    aug[0, 1] = aug[1, 2] = 1.0
+    aug[2, 2], aug[2, 3] = a, b
+    step = expm(aug * h)
+    out = np.empty(n)
+    s = np.array([0.0, 0.0, x3, 1.0])
+    for k in range(n):
+        out[k] = s[0]
+        s = step @ s
+    return out

@@ -232,6 +232,14 @@ def errors_in_variables(z: np.ndarray, truth: np.ndarray, h: float) -> dict[str,
         phi, lam = identify.regressors(series, h)
         v = identify.weighted_least_squares(phi.reshape(-1), lam.reshape(-1, 2), 1.0)
         out[f"{name}_a"], out[f"{name}_b"] = float(v[0]), float(v[1])
+        # Instrumental variables: the regressor six rows earlier, disjoint from the stencil.
+        lag = 6
+        zeta = lam[..., :-lag, :].reshape(-1, 2)
+        lam_now, phi_now = lam[..., lag:, :].reshape(-1, 2), phi[..., lag:].reshape(-1)
+        ok = np.all(np.isfinite(zeta), -1) & np.all(np.isfinite(lam_now), -1)
+        ok &= np.isfinite(phi_now)
+        v_iv = np.linalg.solve(zeta[ok].T @ lam_now[ok], zeta[ok].T @ phi_now[ok])
+        out[f"{name}_iv_a"], out[f"{name}_iv_b"] = float(v_iv[0]), float(v_iv[1])
     clean_phi, clean_lam = identify.regressors(np.broadcast_to(truth, z.shape), h)
     v = identify.weighted_least_squares(clean_phi.reshape(-1), clean_lam.reshape(-1, 2), 1.0)
     out["clean_a"], out["clean_b"] = float(v[0]), float(v[1])

@@ -397,3 +397,79 @@ class ForgettingRLS:
         )
         # Runs within the bound keep P bit for bit (no eigendecomposition round trip).
         return np.where(over[..., None, None], capped, P)
+
+
+class ForgettingIV:
+    """Eq. (10) made consistent under errors in variables: recursive instrumental variables.
+
+    Least squares on raw samples is biased because Phi(k) and lambda1(k) share noisy samples
+    (see the module's Notes). Instrumental variables replace lambda(k) on the left of the normal
+    equations by an instrument zeta(k) correlated with the signal in lambda(k) but not with the
+    noise in Phi(k): here lambda(k) built from samples older than the stencil's (the caller's
+    choice; a lag of six samples makes the two disjoint). The weighted IV estimate
+    v = (zeta^T W lambda)^-1 zeta^T W Phi is computed recursively with forgetting factor r
+    (Ljung 1999, sec. 11.3; Soderstrom & Stoica 1983):
+
+        K = P zeta / (r + lambda^T P zeta),  v <- v + K (Phi - lambda^T v),
+        P <- (P - K lambda^T P) / r.
+
+    P is not symmetric. The estimate is consistent but, with weak instruments (a signal small
+    against the noise), its variance is large: the price of removing the bias.
+
+    Parameters
+    ----------
+    forgetting, prior, prior_cov, max_cov, shape
+        As :class:`ForgettingRLS`; the wind-up guard caps the symmetric part's eigenvalues.
+    """
+
+    def __init__(
+        self,
+        forgetting: float,
+        prior: ArrayLike = (0.0, 0.0),
+        prior_cov: ArrayLike = 1e6,
+        max_cov: float | None = None,
+        shape: tuple[int, ...] | int = (),
+    ) -> None:
+        base = ForgettingRLS(forgetting, prior, prior_cov, max_cov, shape)
+        self.forgetting, self.shape, self.max_cov = base.forgetting, base.shape, base.max_cov
+        self._theta, self._P = base.theta, base.P
+
+    @property
+    def theta(self) -> NDArray[np.float64]:
+        """Current estimate (a, b), shape ``shape + (2,)`` (a copy)."""
+        return self._theta.copy()
+
+    def update(self, phi_k: ArrayLike, lam_k: ArrayLike, zeta_k: ArrayLike) -> NDArray[np.float64]:
+        """One recursive IV step with the row (Phi(k), lambda(k)) and instrument zeta(k).
+
+        Rows with a NaN anywhere, or whose step would overflow, are skipped (no forgetting).
+        """
+        r = self.forgetting
+        phi = np.broadcast_to(np.asarray(phi_k, dtype=float), self.shape)
+        lam = np.broadcast_to(np.asarray(lam_k, dtype=float), (*self.shape, 2))
+        zeta = np.broadcast_to(np.asarray(zeta_k, dtype=float), (*self.shape, 2))
+        valid = (
+            np.isfinite(phi)
+            & np.all(np.isfinite(lam), axis=-1)
+            & np.all(np.isfinite(zeta), axis=-1)
+        )
+        phi = np.where(valid, phi, 0.0)
+        lam = np.where(valid[..., None], lam, 0.0)
+        zeta = np.where(valid[..., None], zeta, 0.0)
+        P, theta = self._P, self._theta
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            Pz = np.einsum("...ij,...j->...i", P, zeta)
+            lP = np.einsum("...i,...ij->...j", lam, P)
+            gain = Pz / (r + np.einsum("...i,...i->...", lam, Pz))[..., None]
+            innovation = phi - np.einsum("...i,...i->...", lam, theta)
+            theta_new = theta + gain * innovation[..., None]
+            P_new = (P - np.einsum("...i,...j->...ij", gain, lP)) / r
+        valid &= np.all(np.isfinite(theta_new), axis=-1) & np.all(np.isfinite(P_new), axis=(-2, -1))
+        if self.max_cov is not None:
+            sym = 0.5 * (P_new + np.swapaxes(P_new, -1, -2))
+            top = np.max(np.abs(np.linalg.eigvalsh(np.where(valid[..., None, None], sym, P))), -1)
+            scale = np.where(top > self.max_cov, self.max_cov / np.where(top > 0, top, 1.0), 1.0)
+            P_new = P_new * scale[..., None, None]
+        self._theta = np.where(valid[..., None], theta_new, theta)
+        self._P = np.where(valid[..., None, None], P_new, P)
+        return self._theta.copy()

@@ -387,8 +387,12 @@ def eiv_text(eiv: Mapping[str, float]) -> str:
         f"the noiseless angles it gives a = {eiv['clean_a']:.3f} 1/s. Phi and lambda1 share "
         "samples, so their noises are correlated and the estimate converges to the ratio of "
         "their covariances whatever the trajectory: a large positive (unstable) a, which "
-        "`trackers.a_bounds` keeps out of the transition. The figure shows the (a, b) the PF "
-        "actually used."
+        "`trackers.a_bounds` keeps out of the transition. Instrumental variables (the regressor "
+        "six samples earlier as instrument, disjoint from the stencil) remove the bias in "
+        f"principle, but give a = {eiv['measurements_iv_a']:.2f} 1/s here (noise alone: "
+        f"{eiv['noise_only_iv_a']:.2f} 1/s): when the instrument's correlation with the signal "
+        "is negligible against the noise (a weak instrument), IV is biased towards the same "
+        "limit as least squares. The figure shows the (a, b) the PF actually used."
     )
 
 

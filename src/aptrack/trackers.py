@@ -28,14 +28,17 @@ noise, built by the same functions from the same config keys. The output ``predi
 one-step-ahead prediction of the angle at each sample, made before that sample's measurement
 arrives: where the terminal points. ``filtered`` is the posterior mean state (eq. 13).
 
-Identification (``identify_from``): the regressor rows of eq. (5)-(6) are built from the last
-six samples of either the raw measurements (``"measurements"``, the paper's literal reading)
-or the filter's own posterior-mean angles (``"filtered"``). A row that would use a missing
-sample is skipped; before the first row (a, b) hold their prior ``rls_prior``. Rows are divided
-by 8 h^3 (which leaves eq. (10)'s solution unchanged) so that the RLS works on x''' = a x'' + b
-in units of rad/s^3, well scaled at any h. The (a, b) in use can be bounded (``a_bounds``,
-``b_bounds``): the model's a is clipped into the interval before it sets the transition (the
-estimate itself is left alone); ``None`` means unbounded, the paper's reading.
+Identification (``identify_from``, ``estimator``): the regressor rows of eq. (5)-(6) are
+built from the last six samples of either the raw measurements (``"measurements"``, the paper's
+literal reading) or the filter's own posterior-mean angles (``"filtered"``). A row that would use
+a missing sample is skipped; before the first row (a, b) hold their prior ``rls_prior``. Rows are
+divided by 8 h^3 (which leaves eq. (10)'s solution unchanged) so that the RLS works on
+x''' = a x'' + b in units of rad/s^3, well scaled at any h. ``estimator="ls"`` is the paper's
+weighted least squares (recursive, with forgetting); ``"iv"`` replaces it by instrumental
+variables whose instrument is the regressor six samples earlier (disjoint from the current
+stencil), which removes the errors-in-variables bias of raw samples in principle, at the cost of
+variance. The (a, b) in use are bounded (``a_bounds``, ``b_bounds``): a is clipped into its
+interval before it sets the transition, and b moved to its best value given that a.
 
 Random numbers: run i of a batched call (leading axes flattened in C order) uses the i-th child
 of ``np.random.SeedSequence(seed)``; a single-run call uses ``seed`` itself, so a batched call
@@ -71,6 +74,7 @@ DEFAULTS: dict[str, Any] = {
     "forgetting": 0.99,
     "alpha": 1.0,
     "identify_from": "measurements",
+    "estimator": "ls",
     "rls_prior": (0.0, 0.0),
     "rls_prior_std": (1.0, 0.01),
     "rls_windup_factor": 1.0,
@@ -116,6 +120,8 @@ def _options(params: dict[str, Any]) -> dict[str, Any]:
         raise ValueError(f"process_noise must be >= 0, got {opts['process_noise']!r}")
     if int(opts["n_particles"]) < 1:
         raise ValueError(f"n_particles must be >= 1, got {opts['n_particles']!r}")
+    if opts["estimator"] not in ("ls", "iv"):
+        raise ValueError(f"estimator must be 'ls' or 'iv', got {opts['estimator']!r}")
     if opts["identify_from"] not in IDENTIFY_FROM:
         raise ValueError(
             f"identify_from must be one of {IDENTIFY_FROM}, got {opts['identify_from']!r}"
@@ -244,9 +250,12 @@ class _Identifier:
     def __init__(self, S: int, h: float, opts: dict[str, Any], active: bool):
         self.h = h
         self.active = active
-        self.window = np.full((S, 6), np.nan)
+        # Six samples make a row; the IV instrument is the row's lambda six samples earlier.
+        self.window = np.full((S, 12), np.nan)
+        self.iv = opts["estimator"] == "iv"
         prior_cov = rls_prior_cov(opts["rls_prior_std"], opts["meas_std"], h)
-        self.rls = identify.ForgettingRLS(
+        estimator = identify.ForgettingIV if self.iv else identify.ForgettingRLS
+        self.rls = estimator(
             opts["forgetting"],
             prior=opts["rls_prior"],
             prior_cov=prior_cov,
@@ -267,9 +276,13 @@ class _Identifier:
             return
         self.window = np.roll(self.window, -1, axis=1)
         self.window[:, -1] = sample
-        phi, lam = identify.regressor_row(self.window, self.h)
+        phi, lam = identify.regressor_row(self.window[:, 6:], self.h)
         # Rows that use a missing sample are NaN and skipped by the RLS.
-        self.theta = self.rls.update(phi * self.scale, lam * self.scale)
+        if self.iv:
+            _, zeta = identify.regressor_row(self.window[:, :6], self.h)
+            self.theta = self.rls.update(phi * self.scale, lam * self.scale, zeta * self.scale)
+        else:
+            self.theta = self.rls.update(phi * self.scale, lam * self.scale)
 
     def params(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The (a, b) that set the next transition, within the bounds.
@@ -282,7 +295,7 @@ class _Identifier:
         a, b = self.theta[:, 0], self.theta[:, 1]
         if self.active and self.a_bounds is not None:
             clipped = np.clip(a, *self.a_bounds)
-            P = self.rls.P
+            P = self.rls._P
             b = b + P[:, 0, 1] / P[:, 0, 0] * (clipped - a)
             a = clipped
         if self.active and self.b_bounds is not None:
