@@ -151,9 +151,9 @@ rule metrics:
         measurements="data/measurements.npz",
         tracks=expand("data/tracks/{variant}.npz", variant=VARIANTS),
     output:
-        indicators="data/indicators.csv",
+        indicators="data/main/indicators.csv",
         tab1="data/tab1.csv",
-        ratios="data/ratios.csv",
+        ratios="data/main/ratios.csv",
         runs="data/indicators_runs.npz",
         fig4="data/fig4.npz",
     params:
@@ -168,6 +168,61 @@ rule metrics:
         "python -m aptrack metrics --measurements {input.measurements:q} --tracks {input.tracks:q}"
         " --indicators {output.indicators:q} --tab1 {output.tab1:q} --ratios {output.ratios:q}"
         " --runs {output.runs:q} --fig4-data {output.fig4:q} > {log:q} 2>&1"
+
+
+SWEEP_POINTS = [
+    (name, i) for name, points in CFG["sweeps"]["points"].items() for i in range(len(points))
+]
+
+
+rule sweep:
+    input:
+        code("evaluate.py", "metrics.py", "trackers.py", "model.py", "identify.py", "particle.py",
+             "measure.py", "scenario.py", "store.py"),
+    output:
+        indicators="data/sweeps/{sweep}/{point}_indicators.csv",
+        ratios="data/sweeps/{sweep}/{point}_ratios.csv",
+    wildcard_constraints:
+        sweep="[A-Za-z][A-Za-z0-9_]*",
+        point="[0-9]+",
+    params:
+        cfg=lambda w: aptrack_config.section_json(
+            aptrack_config.sweep_point(CFG, w.sweep, int(w.point)),
+            "seed", "scenario", "measurement", "trackers", "variants", "monte_carlo", "metrics",
+        )
+        + aptrack_config.section_json(CFG, "sweeps"),
+    log:
+        "logs/sweeps/{sweep}_{point}.log",
+    benchmark:
+        "logs/benchmarks/sweep_{sweep}_{point}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack sweep --sweep {wildcards.sweep} --point {wildcards.point}"
+        " --indicators {output.indicators:q} --ratios {output.ratios:q} > {log:q} 2>&1"
+
+
+rule collect:
+    input:
+        code("report.py", "store.py"),
+        main_indicators="data/main/indicators.csv",
+        main_ratios="data/main/ratios.csv",
+        sweep_indicators=[f"data/sweeps/{n}/{i}_indicators.csv" for n, i in SWEEP_POINTS],
+        sweep_ratios=[f"data/sweeps/{n}/{i}_ratios.csv" for n, i in SWEEP_POINTS],
+    output:
+        indicators="data/indicators.csv",
+        ratios="data/ratios.csv",
+    log:
+        "logs/collect.log",
+    benchmark:
+        "logs/benchmarks/collect.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack collect --main-indicators {input.main_indicators:q}"
+        " --main-ratios {input.main_ratios:q} --sweep-indicators {input.sweep_indicators:q}"
+        " --sweep-ratios {input.sweep_ratios:q} --indicators {output.indicators:q}"
+        " --ratios {output.ratios:q} > {log:q} 2>&1"
 
 
 rule fig4:

@@ -79,5 +79,35 @@ metrics:  # Tab. 1's indicators, which the paper names but does not define (defi
     - [kalman_tuned, rls_pf]  # the comparison against the tuned-fair baseline
     - [kalman, rls_pf_iv]  # the paper's comparison with the bias-free identification
 
+sweeps:  # sensitivity of the verdict to the choices most likely to change it; each point reruns rls_pf and kalman on the first runs of Tab. 1's noise (paired)
+  runs: 30  # Monte Carlo runs per sweep point (the issue's minimum), the same realisations at every point
+  variants: [rls_pf, kalman]  # the trackers compared at every point: the paper's comparison
+  points:  # each sweep a list of points, each point overrides of dotted config keys
+    default:  # the default config on the sweeps' runs: the common reference point
+      - {}  # nothing overridden
+    sampling_period:  # h: slower sampling raises the regression's signal against its noise
+      - {scenario.h: 0.01}  # 100 Hz
+      - {scenario.h: 0.05}  # 20 Hz
+    sensor_noise:  # the sensor's noise, true and assumed alike
+      - {measurement.meas_std_mrad: 0.05, trackers.meas_std: 5.0e-5}  # a quarter of the default
+      - {measurement.meas_std_mrad: 0.8, trackers.meas_std: 8.0e-4}  # four times the default
+    kalman_process_noise:  # the baseline's q alone, the PF unchanged
+      - {variants.kalman.process_noise: 1.0e-7}  # 1000 times smaller: a sluggish Kalman
+      - {variants.kalman.process_noise: 1.0e-1}  # 1000 times larger: a nervous Kalman
+    pf_process_noise:  # the PF's q alone, the Kalman unchanged
+      - {trackers.pf_process_noise: 1.0e-6}  # 100 times smaller
+      - {trackers.pf_process_noise: 1.0e-2}  # 100 times larger
+    forgetting:  # r of eq. (9)
+      - {trackers.forgetting: 0.95}  # a 20-sample (0.4 s) memory
+      - {trackers.forgetting: 0.999}  # a 1000-sample (20 s) memory
+    identification:  # what feeds eq. (5)-(6), and how eq. (10) is solved
+      - {trackers.identify_from: filtered}  # the PF's own estimates instead of raw samples
+      - {trackers.estimator: iv}  # instrumental variables, free of the errors-in-variables bias
+    state_prior:  # the initial state's uncertainty
+      - {trackers.prior_std: [2.0e-3, 0.2, 0.05]}  # ten times the angle, four times the rate, five times the acceleration
+    particles:  # N of the PF
+      - {trackers.n_particles: 100}  # ten times fewer
+      - {trackers.n_particles: 3000}  # three times more
+
 figures:
   dpi: 150  # resolution of the PNG figures (the SVGs are vector)

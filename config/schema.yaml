@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: aptrack configuration (config/config.yaml). Non-finite numbers are rejected by aptrack.config before this schema is applied.
 type: object
 additionalProperties: false
-required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, metrics, figures]
+required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, metrics, sweeps, figures]
 $defs:
   pair:
     type: array
@@ -176,6 +176,25 @@ properties:
           items: {type: string}
           minItems: 2
           maxItems: 2
+  sweeps:
+    type: object
+    additionalProperties: false
+    required: [runs, variants, points]
+    properties:
+      runs: {type: integer, minimum: 2, maximum: 100000}
+      variants:
+        type: array
+        minItems: 2
+        items: {type: string}
+      points:
+        type: object
+        propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+        additionalProperties:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_.]*$"}
   figures:
     type: object
     additionalProperties: false

@@ -35,8 +35,10 @@ FOV = cfg["metrics"]["fov_mrad"]
 RUNS = int(cfg["monte_carlo"]["runs"])
 JOIN_WINDOW = 3.0  # s after each segment join over which "when the motion form changes" is judged
 tab1 = report.read_csv("data/tab1.csv")
-summary = report.read_csv("data/indicators.csv")
-ratios = report.read_csv("data/ratios.csv")
+all_summary = report.read_csv("data/indicators.csv")
+all_ratios = report.read_csv("data/ratios.csv")
+summary = [r for r in all_summary if r["sweep"] == "main"]
+ratios = [r for r in all_ratios if r["sweep"] == "main"]
 meas = store.load_npz("data/measurements.npz")
 t, truth = meas["t"], meas["truth"]
 tracks = {v: store.load_npz(f"data/tracks/{v}.npz") for v in cfg["variants"]}
@@ -223,6 +225,26 @@ display(
     )
 )
 display(Markdown(report.tuned_text(ratios, AXIS)))
+
+# %% [markdown]
+# ## Sensitivity to the open choices
+# Each sweep changes one choice (or a coupled pair) from the default and reruns the paper's
+# comparison on the same noise realisations; the first row of every table is the default.
+
+# %%
+for sweep in cfg["sweeps"]["points"]:
+    if sweep == "default":
+        continue
+    rows = report.sensitivity_rows(all_ratios, all_summary, "default", AXIS) + (
+        report.sensitivity_rows(all_ratios, all_summary, sweep, AXIS)
+    )
+    display(
+        report.table(
+            rows,
+            list(rows[0]),
+            caption=f"Sweep '{sweep}' ({AXIS} error, {cfg['sweeps']['runs']} runs per point)",
+        )
+    )
 
 # %% [markdown]
 # ## Identification diagnostics

@@ -30,6 +30,12 @@ def tiny_config(base: dict) -> dict:
     cfg["trackers"]["n_particles"] = 100
     cfg["tuning"]["runs"] = 2
     cfg["tuning"]["process_noise_grid"] = [1e-6, 1e-4, 1e-2]
+    cfg["sweeps"]["runs"] = 2
+    cfg["sweeps"]["points"] = {
+        "default": [{}],
+        "sampling_period": [{"scenario.h": 0.05}],
+        "forgetting": [{"trackers.forgetting": 0.95}],
+    }
     return cfg
 
 

@@ -109,7 +109,10 @@ def test_tab1_and_indicators(built):
     assert all(float(r["ci_low"]) <= float(r["mean"]) <= float(r["ci_high"]) for r in tab1)
     with open(workdir / "data" / "indicators.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert len(rows) == len(cfg["variants"]) * 3 * 4
+    main = [r for r in rows if r["sweep"] == "main"]
+    assert len(main) == len(cfg["variants"]) * 3 * 4
+    n_points = sum(len(p) for p in cfg["sweeps"]["points"].values())
+    assert len(rows) - len(main) == n_points * len(cfg["sweeps"]["variants"]) * 3 * 4
     assert {r["axis"] for r in rows} == {"azimuth", "elevation", "radial"}
     html = (workdir / "report" / "report.html").read_text()
     assert "Fig. 4." in html and "Tab. 1 (radial error" in html and "Verdict" in html
@@ -143,15 +146,21 @@ def test_scenario_setting_reruns_downstream(built, tmp_path):
     changed = {**cfg, "scenario": {**cfg["scenario"], "heading_deg": 10}}
     other = tmp_path / "heading.yaml"
     other.write_text(yaml.safe_dump(changed, sort_keys=False))
-    assert planned_rules(workdir, other) == {
-        "scenario",
-        "measure",
-        "track",
-        "metrics",
-        "fig3",
-        "fig4",
-        "report",
-    }
+    assert planned_rules(workdir, other) == EVERYTHING
+
+
+EVERYTHING = {
+    "scenario",
+    "measure",
+    "tune",
+    "track",
+    "metrics",
+    "sweep",
+    "collect",
+    "fig3",
+    "fig4",
+    "report",
+}
 
 
 def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
@@ -233,10 +242,10 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     assert planned() == {"fig3", "fig4", "report"}
     build()
     edit("particle.py")
-    assert planned() == {"track", "metrics", "fig4", "report"}
+    assert planned() == {"track", "metrics", "sweep", "collect", "fig4", "report"}
     build()
     edit("scenario.py")
-    assert planned() == {"scenario", "measure", "track", "metrics", "fig3", "fig4", "report"}
+    assert planned() == EVERYTHING
 
 
 def test_cli_rebuild_is_byte_identical(built, tmp_path):

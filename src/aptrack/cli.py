@@ -166,6 +166,55 @@ def _cmd_metrics(args: argparse.Namespace, cfg: dict) -> None:
             write(tmp)
 
 
+def _cmd_sweep(args: argparse.Namespace, cfg: dict) -> None:
+    import json
+
+    from . import evaluate, measure, scenario, store, trackers
+
+    point = config_mod.sweep_point(cfg, args.sweep, args.point)
+    overrides = cfg["sweeps"]["points"][args.sweep][args.point]
+    extra = {
+        "sweep": args.sweep,
+        "point": args.point,
+        "setting": json.dumps(overrides, sort_keys=True),
+    }
+    scn = scenario.build(point["scenario"])
+    data = measure.measurements(scn, point)
+    _, seed = measure.streams(int(point["seed"]))
+    h = float(point["scenario"]["h"])
+    per_run = {}
+    for variant in cfg["sweeps"]["variants"]:
+        method, params = tracker_params(point, variant)
+        if params.get("process_noise") == "tuned":
+            raise config_mod.ConfigError("sweeps.variants", f"{variant!r} needs the tuning stage")
+        res = trackers.track(data["z"], h, method, seed=seed, **params)
+        errors = evaluate.tracking_errors(data["truth"], res.predicted)
+        per_run[variant] = evaluate.run_indicators(errors, data["t"], point)
+    rows = evaluate.summarise(per_run, point, extra)
+    first, *rest = cfg["sweeps"]["variants"]
+    ratio_rows = [
+        r for other in rest for r in evaluate.ratios(per_run, point, other, first, h, extra)
+    ]
+    with atomic_path(args.indicators) as tmp:
+        store.save_csv(tmp, rows)
+    with atomic_path(args.ratios) as tmp:
+        store.save_csv(tmp, ratio_rows)
+
+
+def _cmd_collect(args: argparse.Namespace, cfg: dict) -> None:
+    from . import report, store
+
+    for main, parts, out in (
+        (args.main_indicators, args.sweep_indicators, args.indicators),
+        (args.main_ratios, args.sweep_ratios, args.ratios),
+    ):
+        rows = [{"sweep": "main", "point": 0, "setting": "{}", **r} for r in report.read_csv(main)]
+        for path in parts:
+            rows += report.read_csv(path)
+        with atomic_path(out) as tmp:
+            store.save_csv(tmp, rows)
+
+
 def _cmd_fig4(args: argparse.Namespace, cfg: dict) -> None:
     from . import plots, scenario, store
 
@@ -204,6 +253,11 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "tune": (_cmd_tune, "choose the tuned baseline's process noise on held-out runs"),
     "track": (_cmd_track, "run one tracker variant on every Monte Carlo run"),
     "metrics": (_cmd_metrics, "Tab. 1's indicators of every run, their CIs and paired ratios"),
+    "sweep": (
+        _cmd_sweep,
+        "one sensitivity point: its scenario, measurements, trackers, indicators",
+    ),
+    "collect": (_cmd_collect, "merge Tab. 1's and the sweeps' indicators into long form"),
     "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
     "report": (_cmd_report, "execute the report notebook into self-contained HTML"),
@@ -242,6 +296,18 @@ def parser() -> argparse.ArgumentParser:
             s.add_argument("--ratios", required=True, help="ratio CSV to write")
             s.add_argument("--runs", required=True, help="per-run indicators .npz to write")
             s.add_argument("--fig4-data", required=True, help="Fig. 4 bands .npz to write")
+        if name == "sweep":
+            s.add_argument("--sweep", required=True, help="a key of sweeps.points")
+            s.add_argument("--point", type=int, required=True, help="index of the point")
+            s.add_argument("--indicators", required=True, help="summary CSV to write")
+            s.add_argument("--ratios", required=True, help="ratio CSV to write")
+        if name == "collect":
+            s.add_argument("--main-indicators", required=True)
+            s.add_argument("--main-ratios", required=True)
+            s.add_argument("--sweep-indicators", nargs="*", default=[])
+            s.add_argument("--sweep-ratios", nargs="*", default=[])
+            s.add_argument("--indicators", required=True, help="long-form CSV to write")
+            s.add_argument("--ratios", required=True, help="long-form ratio CSV to write")
         if name == "fig4":
             s.add_argument("--data", required=True, help="Fig. 4 bands .npz")
             s.add_argument("--out", required=True, help="PNG to write (the SVG goes beside it)")

@@ -102,7 +102,8 @@ def validate(cfg: Any) -> dict:
         raise ConfigError("<root>", f"expected a mapping of keys, got {type(cfg).__name__}")
     _check_finite(cfg)
     validator = jsonschema.Draft202012Validator(schema())
-    err = jsonschema.exceptions.best_match(validator.iter_errors(cfg))
+    plain = {k: v for k, v in cfg.items() if k != "_sweep_point"}
+    err = jsonschema.exceptions.best_match(validator.iter_errors(plain))
     if err is not None:
         raise _schema_error(err)
     _check_consistency(cfg)
@@ -151,8 +152,54 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
         for name in pair:
             if name not in cfg["variants"]:
                 raise ConfigError(f"metrics.ratios[{i}]", f"{name!r} is not a defined variant")
+    if cfg.get("_sweep_point") is None:
+        _check_sweeps(cfg)
     if round(steps) > 10**8:
         raise ConfigError("scenario.h", f"duration_s / h = {steps:g} samples is beyond 1e8")
+
+
+def apply_overrides(cfg: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict:
+    """A deep copy of ``cfg`` with dotted keys (``trackers.forgetting``) set to new values.
+
+    Raises
+    ------
+    KeyError
+        If a dotted key does not name an existing key of the config.
+    """
+    out = json.loads(json.dumps(cfg))
+    for dotted, value in overrides.items():
+        node = out
+        *parents, last = dotted.split(".")
+        for part in parents:
+            node = node[part]
+        if last not in node and not (parents[:1] == ["variants"] and len(parents) == 2):
+            raise KeyError(dotted)
+        node[last] = value
+    return out
+
+
+def sweep_point(cfg: Mapping[str, Any], name: str, index: int) -> dict:
+    """The config of one sweep point: the overrides applied, the sweeps' run count."""
+    point = apply_overrides(cfg, cfg["sweeps"]["points"][name][index])
+    point["monte_carlo"] = {**point["monte_carlo"], "runs": cfg["sweeps"]["runs"]}
+    return point
+
+
+def _check_sweeps(cfg: Mapping[str, Any]) -> None:
+    for name in cfg["sweeps"]["variants"]:
+        if name not in cfg["variants"]:
+            raise ConfigError("sweeps.variants", f"{name!r} is not a defined variant")
+    for name, points in cfg["sweeps"]["points"].items():
+        for i, overrides in enumerate(points):
+            where = f"sweeps.points.{name}[{i}]"
+            try:
+                point = apply_overrides(cfg, overrides)
+            except (KeyError, TypeError) as exc:
+                raise ConfigError(where, f"no config key {exc.args[0]!r} to override") from None
+            try:
+                validate({**point, "_sweep_point": True})
+            except ConfigError as err:
+                raise ConfigError(where, f"{err.key}: {err.problem}") from None
 
 
 def load(path: str | Path = DEFAULT_CONFIG) -> dict:

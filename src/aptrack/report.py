@@ -414,3 +414,55 @@ def tuned_text(ratios: list[dict[str, str]], axis: str) -> str:
         lo, hi = float(row["ci_low"]), float(row["ci_high"])
         parts.append(f"{ind} {with_ci(float(row['ratio']), lo, hi)} ({ratio_verdict(lo, hi)})")
     return "Tuned Kalman / PF, paired over the Tab. 1 runs: " + "; ".join(parts) + "."
+
+
+def sensitivity_rows(
+    ratios: list[dict[str, str]],
+    summary: list[dict[str, str]],
+    sweep: str,
+    axis: str,
+    numerator: str = "kalman",
+    denominator: str = "rls_pf",
+) -> list[dict[str, str]]:
+    """One sweep as a table: each point's setting, both RMSEs and the Kalman / PF ratios."""
+    rows = []
+    points = sorted({int(r["point"]) for r in summary if r["sweep"] == sweep})
+    for p in points:
+
+        def ratio(ind, p=p):
+            return next(
+                r
+                for r in ratios
+                if r["sweep"] == sweep
+                and int(r["point"]) == p
+                and r["axis"] == axis
+                and r["indicator"] == ind
+                and r["numerator"] == numerator
+                and r["denominator"] == denominator
+            )
+
+        def mean(tracker, ind, p=p):
+            return next(
+                r
+                for r in summary
+                if r["sweep"] == sweep
+                and int(r["point"]) == p
+                and r["axis"] == axis
+                and r["tracker"] == tracker
+                and r["indicator"] == ind
+            )
+
+        row = {"setting": ratio("rmse")["setting"]}
+        for tracker in (denominator, numerator):
+            m = mean(tracker, "rmse")
+            row[f"{tracker} RMSE / mrad"] = with_ci(
+                float(m["mean"]), float(m["ci_low"]), float(m["ci_high"]), 3
+            )
+        for ind in ("rmse", "error_margin", "lose_tracking"):
+            r = ratio(ind)
+            lo, hi = float(r["ci_low"]), float(r["ci_high"])
+            row[f"{numerator}/{denominator} {ind}"] = (
+                f"{with_ci(float(r['ratio']), lo, hi)} {ratio_verdict(lo, hi)}"
+            )
+        rows.append(row)
+    return rows

@@ -355,7 +355,8 @@ def _rls_pf(
             F, u, g, _ = transition(a, b, h, 0.0)
             e = noise[k % block] * noise_scale
             x = _propagate(x, F, u, g, e)
-        predicted[:, k] = particle.weighted_mean(x[..., :1], logw)[:, 0]
+        # logw is normalised at every point of the loop: the weights are its exponential.
+        predicted[:, k] = np.einsum("sn,sn->s", np.exp(logw), x[..., 0])
         zk = z[:, k]
         seen = np.isfinite(zk)
         if seen.any():
@@ -364,7 +365,7 @@ def _rls_pf(
                 # recover to uniform (particle.normalise_log_weights) and the PF coasts.
                 loglik = -0.5 * ((np.where(seen, zk, 0.0)[:, None] - x[..., 0]) / sigma) ** 2
             logw = np.where(seen[:, None], particle.log_likelihood_update(logw, loglik), logw)
-        filtered[:, k] = particle.weighted_mean(x, logw)
+        filtered[:, k] = np.einsum("sn,snd->sd", np.exp(logw), x)
         x_before, logw_before = x, logw
         x, logw, did = particle.resample_if_needed(
             x, logw, uniforms[k % block], opts["resampling"], opts["resample_threshold"]
