@@ -59,7 +59,6 @@ variants:  # the trackers the pipeline runs: a method and overrides of the track
   kalman: {method: kalman}  # the paper's baseline: a constant-acceleration Kalman filter
   rls_kf: {method: rls_kf}  # the same identification driving a Kalman filter: what the particle filter adds
   rls_pf_fixed: {method: rls_pf, fixed_params: [0.0, 0.0]}  # the paper's PF with identification off: what the identification adds
-  rls_pf_iv: {method: rls_pf, estimator: iv}  # the paper's method with a bias-free identification (instrumental variables): does the idea work once the bias is gone?
   kalman_tuned: {method: kalman, process_noise: tuned}  # the Kalman baseline with q chosen by the tuning rule above: does the advantage survive a tuned baseline?
 
 metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
@@ -77,7 +76,6 @@ metrics:  # Tab. 1's indicators, which the paper names but does not define (defi
     - [rls_pf_fixed, rls_pf]  # what identification brings inside the PF
     - [rls_kf, rls_pf]  # what the particle filter brings given the same identification
     - [kalman_tuned, rls_pf]  # the comparison against the tuned-fair baseline
-    - [kalman, rls_pf_iv]  # the paper's comparison with the bias-free identification
 
 sweeps:  # sensitivity of the verdict to the choices most likely to change it; each point reruns rls_pf and kalman on the first runs of Tab. 1's noise (paired)
   runs: 30  # Monte Carlo runs per sweep point (the issue's minimum), the same realisations at every point
