@@ -439,6 +439,11 @@ class ForgettingIV:
         """Current estimate (a, b), shape ``shape + (2,)`` (a copy)."""
         return self._theta.copy()
 
+    @property
+    def P(self) -> NDArray[np.float64]:
+        """Current (unsymmetric) gain matrix, shape ``shape + (2, 2)`` (a copy)."""
+        return self._P.copy()
+
     def update(self, phi_k: ArrayLike, lam_k: ArrayLike, zeta_k: ArrayLike) -> NDArray[np.float64]:
         """One recursive IV step with the row (Phi(k), lambda(k)) and instrument zeta(k).
 

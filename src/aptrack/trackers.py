@@ -290,12 +290,13 @@ class _Identifier:
         Where the estimate of a lies outside ``a_bounds``, a is put on the bound and b moved to
         the best b given that a: the RLS cost is the quadratic (v - theta)^T P^-1 (v - theta), so
         b = theta_b + (P_ab / P_aa) (a - theta_a). Clipping a alone would keep a b fitted
-        together with the rejected a.
+        together with the rejected a. (With instrumental variables P is not a covariance and the
+        same correction is only an approximation.)
         """
         a, b = self.theta[:, 0], self.theta[:, 1]
         if self.active and self.a_bounds is not None:
             clipped = np.clip(a, *self.a_bounds)
-            P = self.rls._P
+            P = self.rls.P
             b = b + P[:, 0, 1] / P[:, 0, 0] * (clipped - a)
             a = clipped
         if self.active and self.b_bounds is not None:
