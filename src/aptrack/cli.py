@@ -202,6 +202,8 @@ def _cmd_sweep(args: argparse.Namespace, cfg: dict) -> None:
 
 
 def _cmd_collect(args: argparse.Namespace, cfg: dict) -> None:
+    import json
+
     from . import report, store
 
     for main, parts, out in (
@@ -211,8 +213,14 @@ def _cmd_collect(args: argparse.Namespace, cfg: dict) -> None:
         rows = [{"sweep": "main", "point": 0, "setting": "{}", **r} for r in report.read_csv(main)]
         for path in parts:
             rows += report.read_csv(path)
+        # One column per swept setting (DESIGN.md), blank where a row does not override it.
+        keys = sorted({k for r in rows for k in json.loads(r["setting"])})
+        for r in rows:
+            setting = json.loads(r["setting"])
+            for k in keys:
+                r[k] = json.dumps(setting[k]) if k in setting else ""
         with atomic_path(out) as tmp:
-            store.save_csv(tmp, rows)
+            store.save_csv(tmp, rows, [*rows[0].keys()])
 
 
 def _cmd_fig4(args: argparse.Namespace, cfg: dict) -> None:
