@@ -173,12 +173,50 @@ rule metrics:
 SWEEP_POINTS = [
     (name, i) for name, points in CFG["sweeps"]["points"].items() for i in range(len(points))
 ]
+# Each tracker run of the sweeps, keyed by what it sees: points that change nothing a tracker
+# reads (the Kalman's q, for the PF) share its run instead of repeating it.
+SWEEP_TRACK = {}
+SWEEP_KEYS = {}
+for _name, _i in SWEEP_POINTS:
+    _point = aptrack_config.sweep_point(CFG, _name, _i)
+    for _variant in CFG["sweeps"]["variants"]:
+        _key = aptrack_config.sweep_track_key(_point, _variant)
+        SWEEP_TRACK.setdefault(_key, (_name, _i, _variant))
+        SWEEP_KEYS[(_name, _i, _variant)] = _key
+
+
+rule sweep_track:
+    input:
+        code("trackers.py", "model.py", "identify.py", "particle.py", "measure.py", "scenario.py",
+             "store.py"),
+    output:
+        "data/sweeps/tracks/{key}.npz",
+    wildcard_constraints:
+        key="[0-9a-f]{16}",
+    params:
+        job=lambda w: SWEEP_TRACK[w.key],
+    log:
+        "logs/sweeps/track_{key}.log",
+    benchmark:
+        "logs/benchmarks/sweep_track_{key}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack sweep-track --sweep {params.job[0]} --point {params.job[1]}"
+        " --variant {params.job[2]} --out {output:q} > {log:q} 2>&1"
+
+
+def sweep_tracks(wildcards):
+    return {
+        v: f"data/sweeps/tracks/{SWEEP_KEYS[(wildcards.sweep, int(wildcards.point), v)]}.npz"
+        for v in CFG["sweeps"]["variants"]
+    }
 
 
 rule sweep:
     input:
-        code("evaluate.py", "metrics.py", "trackers.py", "model.py", "identify.py", "particle.py",
-             "measure.py", "scenario.py", "store.py"),
+        unpack(sweep_tracks),
+        code=code("evaluate.py", "metrics.py", "measure.py", "scenario.py", "store.py"),
     output:
         indicators="data/sweeps/{sweep}/{point}_indicators.csv",
         ratios="data/sweeps/{sweep}/{point}_ratios.csv",
@@ -188,9 +226,10 @@ rule sweep:
     params:
         cfg=lambda w: aptrack_config.section_json(
             aptrack_config.sweep_point(CFG, w.sweep, int(w.point)),
-            "seed", "scenario", "measurement", "trackers", "variants", "monte_carlo", "metrics",
+            "seed", "scenario", "measurement", "monte_carlo", "metrics",
         )
         + aptrack_config.section_json(CFG, "sweeps"),
+        tracks=lambda w, input: " ".join(f"{v}={input[v]}" for v in CFG["sweeps"]["variants"]),
     log:
         "logs/sweeps/{sweep}_{point}.log",
     benchmark:
@@ -199,7 +238,8 @@ rule sweep:
         ENV
     shell:
         "python -m aptrack sweep --sweep {wildcards.sweep} --point {wildcards.point}"
-        " --indicators {output.indicators:q} --ratios {output.ratios:q} > {log:q} 2>&1"
+        " --tracks {params.tracks} --indicators {output.indicators:q} --ratios {output.ratios:q}"
+        " > {log:q} 2>&1"
 
 
 rule collect:

@@ -166,34 +166,48 @@ def _cmd_metrics(args: argparse.Namespace, cfg: dict) -> None:
             write(tmp)
 
 
+def _point_data(cfg: dict, sweep: str, point: int) -> tuple[dict, dict]:
+    """A sweep point's config and its measurements (regenerated: cheap and deterministic)."""
+    from . import measure, scenario
+
+    pcfg = config_mod.sweep_point(cfg, sweep, point)
+    return pcfg, measure.measurements(scenario.build(pcfg["scenario"]), pcfg)
+
+
+def _cmd_sweep_track(args: argparse.Namespace, cfg: dict) -> None:
+    from . import measure, store, trackers
+
+    pcfg, data = _point_data(cfg, args.sweep, args.point)
+    method, params = tracker_params(pcfg, args.variant)
+    if params.get("process_noise") == "tuned":
+        raise config_mod.ConfigError("sweeps.variants", f"{args.variant!r} needs the tuning stage")
+    _, seed = measure.streams(int(pcfg["seed"]))
+    res = trackers.track(data["z"], float(pcfg["scenario"]["h"]), method, seed=seed, **params)
+    with atomic_path(args.out) as tmp:
+        store.save_npz(tmp, predicted=res.predicted)
+
+
 def _cmd_sweep(args: argparse.Namespace, cfg: dict) -> None:
     import json
 
-    from . import evaluate, measure, scenario, store, trackers
+    from . import evaluate, store
 
-    point = config_mod.sweep_point(cfg, args.sweep, args.point)
-    overrides = cfg["sweeps"]["points"][args.sweep][args.point]
+    pcfg, data = _point_data(cfg, args.sweep, args.point)
     extra = {
         "sweep": args.sweep,
         "point": args.point,
-        "setting": json.dumps(overrides, sort_keys=True),
+        "setting": json.dumps(cfg["sweeps"]["points"][args.sweep][args.point], sort_keys=True),
     }
-    scn = scenario.build(point["scenario"])
-    data = measure.measurements(scn, point)
-    _, seed = measure.streams(int(point["seed"]))
-    h = float(point["scenario"]["h"])
     per_run = {}
-    for variant in cfg["sweeps"]["variants"]:
-        method, params = tracker_params(point, variant)
-        if params.get("process_noise") == "tuned":
-            raise config_mod.ConfigError("sweeps.variants", f"{variant!r} needs the tuning stage")
-        res = trackers.track(data["z"], h, method, seed=seed, **params)
-        errors = evaluate.tracking_errors(data["truth"], res.predicted)
-        per_run[variant] = evaluate.run_indicators(errors, data["t"], point)
-    rows = evaluate.summarise(per_run, point, extra)
+    for spec in args.tracks:
+        variant, path = spec.split("=", 1)
+        errors = evaluate.tracking_errors(data["truth"], store.load_npz(path)["predicted"])
+        per_run[variant] = evaluate.run_indicators(errors, data["t"], pcfg)
+    h = float(pcfg["scenario"]["h"])
+    rows = evaluate.summarise(per_run, pcfg, extra)
     first, *rest = cfg["sweeps"]["variants"]
     ratio_rows = [
-        r for other in rest for r in evaluate.ratios(per_run, point, other, first, h, extra)
+        r for other in rest for r in evaluate.ratios(per_run, pcfg, other, first, h, extra)
     ]
     with atomic_path(args.indicators) as tmp:
         store.save_csv(tmp, rows)
@@ -304,9 +318,14 @@ def parser() -> argparse.ArgumentParser:
             s.add_argument("--ratios", required=True, help="ratio CSV to write")
             s.add_argument("--runs", required=True, help="per-run indicators .npz to write")
             s.add_argument("--fig4-data", required=True, help="Fig. 4 bands .npz to write")
-        if name == "sweep":
+        if name in ("sweep", "sweep-track"):
             s.add_argument("--sweep", required=True, help="a key of sweeps.points")
             s.add_argument("--point", type=int, required=True, help="index of the point")
+        if name == "sweep-track":
+            s.add_argument("--variant", required=True, help="a variant of sweeps.variants")
+            s.add_argument("--out", required=True, help="track .npz to write")
+        if name == "sweep":
+            s.add_argument("--tracks", nargs="+", required=True, help="VARIANT=PATH pairs")
             s.add_argument("--indicators", required=True, help="summary CSV to write")
             s.add_argument("--ratios", required=True, help="ratio CSV to write")
         if name == "collect":

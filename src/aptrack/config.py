@@ -185,6 +185,27 @@ def sweep_point(cfg: Mapping[str, Any], name: str, index: int) -> dict:
     return point
 
 
+def sweep_track_key(point: Mapping[str, Any], variant: str) -> str:
+    """A content key of one tracker run at a sweep point.
+
+    Points whose tracker sees the same scenario, noise and parameters share the key, so the
+    pipeline runs that tracker once.
+    """
+    spec = dict(point["variants"][variant])
+    method = spec.pop("method")
+    what = {
+        "seed": point["seed"],
+        "scenario": point["scenario"],
+        "measurement": point["measurement"],
+        "runs": point["monte_carlo"]["runs"],
+        "method": method,
+        "params": {**point["trackers"], **spec},
+    }
+    return hashlib.sha256(
+        json.dumps(what, sort_keys=True, separators=(",", ":")).encode()
+    ).hexdigest()[:16]
+
+
 def _check_sweeps(cfg: Mapping[str, Any]) -> None:
     for name in cfg["sweeps"]["variants"]:
         if name not in cfg["variants"]:

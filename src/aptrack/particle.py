@@ -205,7 +205,8 @@ def weighted_cov(particles: ArrayLike, logw: ArrayLike) -> NDArray[np.float64]:
     x = np.asarray(particles, dtype=np.float64)
     w = np.exp(normalise_log_weights(logw))
     centred = x - np.einsum("...n,...nd->...d", w, x)[..., None, :]
-    return np.einsum("...n,...ni,...nj->...ij", w, centred, centred)
+    # (centred * w)^T centred as a batched BLAS product; a three-operand einsum is far slower.
+    return np.swapaxes(centred * w[..., None], -1, -2) @ centred
 
 
 # --------------------------------------------------------------------------------------------

@@ -357,7 +357,8 @@ def _rls_pf(
             e = noise[k % block] * noise_scale
             x = _propagate(x, F, u, g, e)
         # logw is normalised at every point of the loop: the weights are its exponential.
-        predicted[:, k] = np.einsum("sn,sn->s", np.exp(logw), x[..., 0])
+        w = np.exp(logw)
+        predicted[:, k] = np.einsum("sn,sn->s", w, x[..., 0])
         zk = z[:, k]
         seen = np.isfinite(zk)
         if seen.any():
@@ -366,7 +367,9 @@ def _rls_pf(
                 # recover to uniform (particle.normalise_log_weights) and the PF coasts.
                 loglik = -0.5 * ((np.where(seen, zk, 0.0)[:, None] - x[..., 0]) / sigma) ** 2
             logw = np.where(seen[:, None], particle.log_likelihood_update(logw, loglik), logw)
-        filtered[:, k] = np.einsum("sn,snd->sd", np.exp(logw), x)
+        w = np.exp(logw)
+        # A batched BLAS product: several times faster than the equivalent einsum here.
+        filtered[:, k] = (w[:, None, :] @ x)[:, 0]
         x_before, logw_before = x, logw
         x, logw, did = particle.resample_if_needed(
             x, logw, uniforms[k % block], opts["resampling"], opts["resample_threshold"]
