@@ -275,10 +275,8 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "tune": (_cmd_tune, "choose the tuned baseline's process noise on held-out runs"),
     "track": (_cmd_track, "run one tracker variant on every Monte Carlo run"),
     "metrics": (_cmd_metrics, "Tab. 1's indicators of every run, their CIs and paired ratios"),
-    "sweep": (
-        _cmd_sweep,
-        "one sensitivity point: its scenario, measurements, trackers, indicators",
-    ),
+    "sweep-track": (_cmd_sweep_track, "one tracker at one sensitivity point"),
+    "sweep": (_cmd_sweep, "one sensitivity point's indicators and ratios from its tracks"),
     "collect": (_cmd_collect, "merge Tab. 1's and the sweeps' indicators into long form"),
     "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
