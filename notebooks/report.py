@@ -252,7 +252,7 @@ for sweep in cfg["sweeps"]["points"]:
 # %%
 bands = evaluate.identified_bands(tracks["rls_pf"]["params"].astype(float))
 fig = plots.fig_identification(t, bands, scn.segment_starts, cfg["trackers"]["a_bounds"])
-display(fig)
+display(Image(data=plots.png_bytes(fig, dpi=cfg["figures"]["dpi"])))
 display(Markdown(report.eiv_text(eiv)))
 
 # %% [markdown]

@@ -213,6 +213,16 @@ def fig_identification(
     return fig
 
 
+def png_bytes(fig: Figure, dpi: int = 110) -> bytes:
+    """The figure as PNG bytes (for the report, which embeds them), and close it."""
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
 def save(fig: Figure, stem: str | Path, dpi: int = 150) -> list[Path]:
     """Save ``fig`` as ``stem.png`` and ``stem.svg`` without timestamps; return the paths."""
     stem = Path(stem)

@@ -156,7 +156,14 @@ def render(
     )
     client.kernel_manager_class = _kernel_manager()
     client.execute()
-    exporter = HTMLExporter(template_name="lab", embed_images=True)
+    # A report for readers: the notebook's code stays in notebooks/report.py and the .ipynb.
+    exporter = HTMLExporter(
+        template_name="lab",
+        embed_images=True,
+        exclude_input=True,
+        exclude_input_prompt=True,
+        exclude_output_prompt=True,
+    )
     # No MathJax or require.js from a CDN: the report must read the same offline.
     exporter.mathjax_url = ""
     exporter.require_js_url = ""
