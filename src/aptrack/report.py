@@ -386,6 +386,9 @@ def summary_text(
 
 def eiv_text(eiv: Mapping[str, float]) -> str:
     """The errors-in-variables paragraph of the diagnostics, from the measured estimates."""
+    clean = eiv["clean_a"]
+    iv_off = abs(eiv["measurements_iv_a"] - clean)
+    closer = "closer to" if iv_off < abs(eiv["measurements_a"] - clean) else "no closer to"
     return (
         "**The raw-sample regression is biased by errors in variables.** Batch least squares of "
         f"eq. (10) (no forgetting) over all runs and both axes gives a = {eiv['noise_only_a']:.2f}"
@@ -397,9 +400,10 @@ def eiv_text(eiv: Mapping[str, float]) -> str:
         "`trackers.a_bounds` keeps out of the transition. Instrumental variables (the regressor "
         "six samples earlier as instrument, disjoint from the stencil) remove the bias in "
         f"principle, but give a = {eiv['measurements_iv_a']:.2f} 1/s here (noise alone: "
-        f"{eiv['noise_only_iv_a']:.2f} 1/s): when the instrument's correlation with the signal "
-        "is negligible against the noise (a weak instrument), IV is biased towards the same "
-        "limit as least squares. The figure shows the (a, b) the PF actually used."
+        f"{eiv['noise_only_iv_a']:.2f} 1/s), {closer} the noiseless value than least squares: "
+        "the instrument's correlation with the signal is negligible against the noise (a weak "
+        "instrument), so the estimate is still noise. The figure shows the (a, b) the PF "
+        "actually used."
     )
 
 
