@@ -155,6 +155,7 @@ EVERYTHING = {
     "tune",
     "track",
     "metrics",
+    "sweep_track",
     "sweep",
     "collect",
     "fig3",
@@ -242,7 +243,7 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     assert planned() == {"fig3", "fig4", "report"}
     build()
     edit("particle.py")
-    assert planned() == {"track", "metrics", "sweep", "collect", "fig4", "report"}
+    assert planned() == {"track", "metrics", "sweep_track", "sweep", "collect", "fig4", "report"}
     build()
     edit("scenario.py")
     assert planned() == EVERYTHING
