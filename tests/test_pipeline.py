@@ -177,67 +177,29 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     work = tmp_path / "work"
     work.mkdir()
 
-    def planned():
-        res = run(
-            [
-                "snakemake",
-                "-s",
-                str(copy / "Snakefile"),
-                "-d",
-                str(work),
-                "--cores",
-                "2",
-                "--config",
-                f"configfile={tiny_config_file}",
-                *("-n",),
-            ],
-            cwd=work,
-        )
-        text = res.stdout + res.stderr
-        return (
-            set()
-            if "Nothing to be done" in text
-            else set(re.findall(r"^rule (\w+):", text, flags=re.M)) - {"all"}
-        )
+    def smk(*extra):
+        args = ["-s", str(copy / "Snakefile"), "-d", str(work), "--cores", "2"]
+        args += ["--config", f"configfile={tiny_config_file}", *extra]
+        return run(["snakemake", *args], cwd=work)
 
-    res = run(
-        [
-            "snakemake",
-            "-s",
-            str(copy / "Snakefile"),
-            "-d",
-            str(work),
-            "--cores",
-            "2",
-            "--config",
-            f"configfile={tiny_config_file}",
-        ],
-        cwd=work,
-    )
-    assert res.returncode == 0, res.stderr
-    assert planned() == set()
+    def planned():
+        res = smk("-n")
+        text = res.stdout + res.stderr
+        if "Nothing to be done" in text:
+            return set()
+        return set(re.findall(r"^rule (\w+):", text, flags=re.M)) - {"all"}
+
+    def build():
+        res = smk()
+        assert res.returncode == 0, res.stderr
 
     def edit(module):
         time.sleep(0.05)
         with open(copy / "src" / "aptrack" / module, "a") as fh:
             fh.write("# an edit\n")
 
-    def build():
-        res = run(
-            [
-                "snakemake",
-                "-s",
-                str(copy / "Snakefile"),
-                "-d",
-                str(work),
-                "--cores",
-                "2",
-                "--config",
-                f"configfile={tiny_config_file}",
-            ],
-            cwd=work,
-        )
-        assert res.returncode == 0, res.stderr
+    build()
+    assert planned() == set()
 
     edit("plots.py")
     assert planned() == {"fig3", "fig4", "report"}
