@@ -1,8 +1,9 @@
 """aptrack pipeline: Cao & Guo (2015) replicated, from config/config.yaml to report/report.html.
 
 The config file is `config/config.yaml`, or another given as `--config configfile=PATH` (what
-`make report CONFIG=PATH` does); the jobs read it through $APTRACK_CONFIG. It is validated by aptrack first (one-line errors, no output
-written), then by snakemake.utils.validate against config/schema.yaml. Every rule is a one-line
+`make report CONFIG=PATH` does); the jobs read it through $APTRACK_CONFIG. It is validated by
+aptrack first (one-line errors, no output written), then by snakemake.utils.validate against
+config/schema.yaml. Every rule is a one-line
 call of the package; the package modules a rule uses are inputs, so editing them reruns it, and
 the config sections it reads are params, so changing one reruns only the rules that read it.
 """
