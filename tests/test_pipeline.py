@@ -257,3 +257,33 @@ def test_bad_config_stops_cli_and_snakefile(tmp_path, case):
         assert lines == [lines[0]] and lines[0].startswith(f"config error: {key}: "), res.stderr
         assert "Traceback" not in res.stderr + res.stdout
     assert not any((tmp_path / d).exists() for d in ("data", "figures", "report"))
+
+
+def _bad_config_cases():
+    from test_config import BAD
+
+    return BAD
+
+
+@pytest.mark.parametrize(
+    ("what", "mutate", "key"), _bad_config_cases(), ids=[c[0] for c in _bad_config_cases()]
+)
+def test_every_bad_value_stops_cli_and_snakefile(tmp_path, default_config, what, mutate, key):
+    """Each of test_config's bad values, written to a file, through the CLI and the Snakefile."""
+    import copy
+
+    cfg = copy.deepcopy(default_config)
+    mutate(cfg)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    cli = run(
+        [sys.executable, "-m", "aptrack", "scenario", "--config", str(bad), "--out", "data/s.csv"],
+        tmp_path,
+    )
+    smk = snakemake(tmp_path, bad)
+    for res in (cli, smk):
+        lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+        assert res.returncode != 0, what
+        assert len(lines) == 1 and lines[0].startswith(f"config error: {key}: "), res.stderr
+        assert "Traceback" not in res.stderr + res.stdout
+    assert not any((tmp_path / d).exists() for d in ("data", "figures", "report"))
