@@ -79,10 +79,11 @@ display(Markdown(report.summary_text(claim_rows, ratios, AXIS, RUNS, h, eiv)))
 #   forgetting-factor RLS with a wind-up guard, and are bounded (`trackers.a_bounds`) before
 #   they set the transition.
 # * **Particle filter (eq. 11-13).** Bootstrap proposal, so eq. (11) reduces to the measurement
-#   likelihood; log-weights normalised with log-sum-exp (eq. 12); systematic resampling when the
-#   effective sample size falls below half the particles, followed by a regularisation jitter;
-#   the weighted mean (eq. 13) is the estimate. The identified (a, b) set the transition every
-#   step (the paper's Fig. 1, not in the text).
+#   likelihood; log-weights normalised with log-sum-exp (eq. 12); resampling (scheme
+#   `trackers.resampling`) when the effective sample size falls below
+#   `trackers.resample_threshold` of the particles, followed by a regularisation jitter
+#   (`trackers.regularisation`); the weighted mean (eq. 13) is the estimate. The identified
+#   (a, b) set the transition every step (the paper's Fig. 1, not in the text).
 # * **Tracking error.** True angle minus the one-step-ahead prediction (where the terminal points
 #   before the sample arrives), per axis and radial (the angular separation,
 #   sqrt((dA cos E)^2 + dE^2)). Tab. 1 below uses the error named in `metrics.tab1_axis`.
@@ -262,7 +263,9 @@ display(Markdown(report.eiv_text(eiv)))
 #   with its reason.
 # * A bootstrap PF with the model's own small process noise collapses onto a few particles in
 #   the initial transient and diverges; the regularisation jitter
-#   (`trackers.regularisation`) is what keeps it alive at 1000 particles.
+#   (`trackers.regularisation`) is what keeps it alive at the default particle count (the
+#   sweeps above show where it still fails: a sharper sensor, a smaller PF process noise,
+#   fewer particles).
 # * Identification from raw samples cannot work at this noise level (above); an unbounded a
 #   diverges, so a is bounded to a physical range.
 

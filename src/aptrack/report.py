@@ -351,6 +351,8 @@ def summary_text(
 ) -> str:
     """The report's opening paragraph, verdict first, written from the data."""
     verdicts = [r["verdict"] for r in claim_rows]
+    printed = next(p for p in paper_tab1() if p["indicator"] == "rmse")
+    paper_ratio = float(printed["kalman"]) / float(printed["rls_pf"])
     ident = next(
         r
         for r in ratios
@@ -374,7 +376,7 @@ def summary_text(
         f"runs of the paper's maneuver (every tracker on the same noise), the Kalman / PF ratio "
         f"of the {axis} RMSE is "
         f"{with_ci(float(rm['ratio']), float(rm['ci_low']), float(rm['ci_high']))}, where the "
-        f"paper's Tab. 1 implies 2.50. Of the {len(claim_rows)} claims checked below, "
+        f"paper's Tab. 1 implies {paper_ratio:.2f}. Of the {len(claim_rows)} claims checked below, "
         f"{verdicts.count('reproduced')} are reproduced, {verdicts.count('partly')} partly and "
         f"{verdicts.count('not reproduced')} not. The raw-sample regression behind the "
         f"identification is biased towards a = 5/(16 h) = {5 / (16 * h):.1f} 1/s by the "
