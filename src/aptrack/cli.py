@@ -88,24 +88,34 @@ def tuned_process_noise(path: str) -> float:
     return next(float(r["process_noise"]) for r in report.read_csv(path) if r["chosen"] == "1")
 
 
+def run_variant(cfg: dict, variant: str, z, tuning: str | None = None):
+    """Run one variant on measurements ``z`` with the config's tracker seed: (method, result).
+
+    ``tuning`` is the tuning stage's CSV, needed by a variant whose process noise is "tuned".
+    """
+    from . import measure, trackers
+
+    method, params = tracker_params(cfg, variant)
+    if params.get("process_noise") == "tuned":
+        if not tuning:
+            raise config_mod.ConfigError(
+                f"variants.{variant}.process_noise", "'tuned' needs the tuning stage's file"
+            )
+        params["process_noise"] = tuned_process_noise(tuning)
+    _, seed = measure.streams(int(cfg["seed"]))
+    return method, trackers.track(z, float(cfg["scenario"]["h"]), method, seed=seed, **params)
+
+
 def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
     import time
 
     import numpy as np
 
-    from . import measure, store, trackers
+    from . import store
 
-    method, params = tracker_params(cfg, args.variant)
-    if params.get("process_noise") == "tuned":
-        if not args.tuning:
-            raise config_mod.ConfigError(
-                f"variants.{args.variant}.process_noise", "'tuned' needs the tuning stage's file"
-            )
-        params["process_noise"] = tuned_process_noise(args.tuning)
     data = store.load_npz(args.measurements)
-    _, seed = measure.streams(int(cfg["seed"]))
     start = time.process_time()
-    res = trackers.track(data["z"], float(cfg["scenario"]["h"]), method, seed=seed, **params)
+    method, res = run_variant(cfg, args.variant, data["z"], args.tuning)
     cpu = time.process_time() - start
     out = {"predicted": res.predicted, "filtered": res.filtered.astype(np.float32)}
     if res.params is not None:
@@ -175,14 +185,10 @@ def _point_data(cfg: dict, sweep: str, point: int) -> tuple[dict, dict]:
 
 
 def _cmd_sweep_track(args: argparse.Namespace, cfg: dict) -> None:
-    from . import measure, store, trackers
+    from . import store
 
     pcfg, data = _point_data(cfg, args.sweep, args.point)
-    method, params = tracker_params(pcfg, args.variant)
-    if params.get("process_noise") == "tuned":
-        raise config_mod.ConfigError("sweeps.variants", f"{args.variant!r} needs the tuning stage")
-    _, seed = measure.streams(int(pcfg["seed"]))
-    res = trackers.track(data["z"], float(pcfg["scenario"]["h"]), method, seed=seed, **params)
+    _, res = run_variant(pcfg, args.variant, data["z"])
     with atomic_path(args.out) as tmp:
         store.save_npz(tmp, predicted=res.predicted)
 
@@ -284,6 +290,66 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
 }
 
 
+_REQ = {"required": True}
+_PNG = {"required": True, "help": "PNG to write (the SVG goes beside it)"}
+#: Each subcommand's arguments besides --config: (flag, argparse keywords).
+ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
+    "validate": [],
+    "scenario": [("--out", {**_REQ, "help": "CSV to write"})],
+    "measure": [
+        ("--scenario", {**_REQ, "help": "scenario CSV"}),
+        ("--out", {**_REQ, "help": "measurements .npz to write"}),
+    ],
+    "tune": [
+        ("--scenario", {**_REQ, "help": "scenario CSV"}),
+        ("--out", {**_REQ, "help": "tuning CSV to write"}),
+    ],
+    "track": [
+        ("--variant", {**_REQ, "help": "a key of the config's variants"}),
+        ("--measurements", {**_REQ, "help": "measurements .npz"}),
+        ("--out", {**_REQ, "help": "track .npz to write"}),
+        ("--tuning", {"help": "the tuning stage's CSV (for process_noise: tuned)"}),
+    ],
+    "metrics": [
+        ("--measurements", {**_REQ, "help": "measurements .npz"}),
+        ("--tracks", {**_REQ, "nargs": "+", "help": "track .npz files"}),
+        ("--indicators", {**_REQ, "help": "summary CSV to write"}),
+        ("--tab1", {**_REQ, "help": "Tab. 1 CSV to write"}),
+        ("--ratios", {**_REQ, "help": "ratio CSV to write"}),
+        ("--runs", {**_REQ, "help": "per-run indicators .npz to write"}),
+        ("--fig4-data", {**_REQ, "help": "Fig. 4 bands .npz to write"}),
+    ],
+    "sweep-track": [
+        ("--sweep", {**_REQ, "help": "a key of sweeps.points"}),
+        ("--point", {**_REQ, "type": int, "help": "index of the point"}),
+        ("--variant", {**_REQ, "help": "a variant of sweeps.variants"}),
+        ("--out", {**_REQ, "help": "track .npz to write"}),
+    ],
+    "sweep": [
+        ("--sweep", {**_REQ, "help": "a key of sweeps.points"}),
+        ("--point", {**_REQ, "type": int, "help": "index of the point"}),
+        ("--tracks", {**_REQ, "nargs": "+", "help": "VARIANT=PATH pairs"}),
+        ("--indicators", {**_REQ, "help": "summary CSV to write"}),
+        ("--ratios", {**_REQ, "help": "ratio CSV to write"}),
+    ],
+    "collect": [
+        ("--main-indicators", _REQ),
+        ("--main-ratios", _REQ),
+        ("--sweep-indicators", {"nargs": "*", "default": []}),
+        ("--sweep-ratios", {"nargs": "*", "default": []}),
+        ("--indicators", {**_REQ, "help": "long-form CSV to write"}),
+        ("--ratios", {**_REQ, "help": "long-form ratio CSV to write"}),
+    ],
+    "fig4": [("--data", {**_REQ, "help": "Fig. 4 bands .npz"}), ("--out", _PNG)],
+    "fig3": [("--scenario", {**_REQ, "help": "scenario CSV"}), ("--out", _PNG)],
+    "report": [
+        ("--notebook", {**_REQ, "help": "jupytext percent notebook"}),
+        ("--out", {**_REQ, "help": "HTML to write"}),
+        ("--ipynb", {"help": "also keep the executed notebook here"}),
+    ],
+}
+
+
 def parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m aptrack``."""
     p = argparse.ArgumentParser(prog="aptrack", description=__doc__.splitlines()[0])
@@ -295,54 +361,8 @@ def parser() -> argparse.ArgumentParser:
             default=os.environ.get("APTRACK_CONFIG", str(config_mod.DEFAULT_CONFIG)),
             help="config YAML (default: $APTRACK_CONFIG, else config/config.yaml)",
         )
-        if name == "scenario":
-            s.add_argument("--out", required=True, help="CSV to write")
-        if name == "measure":
-            s.add_argument("--scenario", required=True, help="scenario CSV")
-            s.add_argument("--out", required=True, help="measurements .npz to write")
-        if name == "track":
-            s.add_argument("--variant", required=True, help="a key of the config's variants")
-            s.add_argument("--measurements", required=True, help="measurements .npz")
-            s.add_argument("--out", required=True, help="track .npz to write")
-            s.add_argument("--tuning", help="the tuning stage's CSV (for process_noise: tuned)")
-        if name == "tune":
-            s.add_argument("--scenario", required=True, help="scenario CSV")
-            s.add_argument("--out", required=True, help="tuning CSV to write")
-        if name == "metrics":
-            s.add_argument("--measurements", required=True, help="measurements .npz")
-            s.add_argument("--tracks", nargs="+", required=True, help="track .npz files")
-            s.add_argument("--indicators", required=True, help="summary CSV to write")
-            s.add_argument("--tab1", required=True, help="Tab. 1 CSV to write")
-            s.add_argument("--ratios", required=True, help="ratio CSV to write")
-            s.add_argument("--runs", required=True, help="per-run indicators .npz to write")
-            s.add_argument("--fig4-data", required=True, help="Fig. 4 bands .npz to write")
-        if name in ("sweep", "sweep-track"):
-            s.add_argument("--sweep", required=True, help="a key of sweeps.points")
-            s.add_argument("--point", type=int, required=True, help="index of the point")
-        if name == "sweep-track":
-            s.add_argument("--variant", required=True, help="a variant of sweeps.variants")
-            s.add_argument("--out", required=True, help="track .npz to write")
-        if name == "sweep":
-            s.add_argument("--tracks", nargs="+", required=True, help="VARIANT=PATH pairs")
-            s.add_argument("--indicators", required=True, help="summary CSV to write")
-            s.add_argument("--ratios", required=True, help="ratio CSV to write")
-        if name == "collect":
-            s.add_argument("--main-indicators", required=True)
-            s.add_argument("--main-ratios", required=True)
-            s.add_argument("--sweep-indicators", nargs="*", default=[])
-            s.add_argument("--sweep-ratios", nargs="*", default=[])
-            s.add_argument("--indicators", required=True, help="long-form CSV to write")
-            s.add_argument("--ratios", required=True, help="long-form ratio CSV to write")
-        if name == "fig4":
-            s.add_argument("--data", required=True, help="Fig. 4 bands .npz")
-            s.add_argument("--out", required=True, help="PNG to write (the SVG goes beside it)")
-        if name == "fig3":
-            s.add_argument("--scenario", required=True, help="scenario CSV")
-            s.add_argument("--out", required=True, help="PNG to write (the SVG goes beside it)")
-        if name == "report":
-            s.add_argument("--notebook", required=True, help="jupytext percent notebook")
-            s.add_argument("--out", required=True, help="HTML to write")
-            s.add_argument("--ipynb", help="also keep the executed notebook here")
+        for flag, kwargs in ARGUMENTS[name]:
+            s.add_argument(flag, **kwargs)
     return p
 
 

@@ -399,7 +399,7 @@ class ForgettingRLS:
         return np.where(over[..., None, None], capped, P)
 
 
-class ForgettingIV:
+class ForgettingIV(ForgettingRLS):
     """Eq. (10) made consistent under errors in variables: recursive instrumental variables.
 
     Least squares on raw samples is biased because Phi(k) and lambda1(k) share noisy samples
@@ -419,30 +419,9 @@ class ForgettingIV:
     Parameters
     ----------
     forgetting, prior, prior_cov, max_cov, shape
-        As :class:`ForgettingRLS`; the wind-up guard caps the symmetric part's eigenvalues.
+        As :class:`ForgettingRLS`; the wind-up guard scales P down whenever an eigenvalue of
+        its symmetric part exceeds ``max_cov``. ``P`` is the (unsymmetric) gain matrix.
     """
-
-    def __init__(
-        self,
-        forgetting: float,
-        prior: ArrayLike = (0.0, 0.0),
-        prior_cov: ArrayLike = 1e6,
-        max_cov: float | None = None,
-        shape: tuple[int, ...] | int = (),
-    ) -> None:
-        base = ForgettingRLS(forgetting, prior, prior_cov, max_cov, shape)
-        self.forgetting, self.shape, self.max_cov = base.forgetting, base.shape, base.max_cov
-        self._theta, self._P = base.theta, base.P
-
-    @property
-    def theta(self) -> NDArray[np.float64]:
-        """Current estimate (a, b), shape ``shape + (2,)`` (a copy)."""
-        return self._theta.copy()
-
-    @property
-    def P(self) -> NDArray[np.float64]:
-        """Current (unsymmetric) gain matrix, shape ``shape + (2, 2)`` (a copy)."""
-        return self._P.copy()
 
     def update(self, phi_k: ArrayLike, lam_k: ArrayLike, zeta_k: ArrayLike) -> NDArray[np.float64]:
         """One recursive IV step with the row (Phi(k), lambda(k)) and instrument zeta(k).
