@@ -44,6 +44,8 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   fixed_params: null  # (a, b) with identification switched off; null = identify (the rls_pf_fixed variant sets it)
   kalman_params: [0.0, 0.0]  # (a, b) of the Kalman baseline: the constant-acceleration model, the usual third-order tracking filter
   regularisation: 1.0  # regularised PF (Musso, Oudjane & Le Gland 2001): a Gaussian-kernel jitter after each resampling at this multiple of the optimal bandwidth; without it a process noise this small lets the resampled copies collapse and the PF diverge in the initial transient (0 = the plain bootstrap PF)
+  likelihood: gaussian  # the PF's measurement likelihood: gaussian = the sensor model; student_t = a robust Student-t of the same scale (meas_std), for outliers and heavy-tailed noise (issue 6's fault scenarios show what it buys)
+  likelihood_df: 3.0  # degrees of freedom of the student_t likelihood: 3, the heaviest tails with a finite variance
   pf_process_noise: null  # the PF's own process noise PSD, rad^2/s^5; null = process_noise, the same model as the Kalman filter
 
 tuning:  # the tuned-fair baseline: a stated, tracker-blind rule, applied on runs never used for Tab. 1

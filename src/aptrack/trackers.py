@@ -60,6 +60,7 @@ from . import identify, model, particle
 
 METHODS = ("rls_pf", "kalman", "rls_kf")
 IDENTIFY_FROM = ("measurements", "filtered")
+LIKELIHOODS = ("gaussian", "student_t")
 
 #: Defaults of every tracker parameter; config/config.yaml's ``trackers`` section holds the same
 #: values with their reasons (a test checks that they agree).
@@ -84,6 +85,8 @@ DEFAULTS: dict[str, Any] = {
     "kalman_params": (0.0, 0.0),
     "pf_process_noise": None,
     "regularisation": 1.0,
+    "likelihood": "gaussian",
+    "likelihood_df": 3.0,
 }
 
 # Draws per run are made in blocks of this many steps: fewer Generator calls, bounded memory.
@@ -122,6 +125,10 @@ def _options(params: dict[str, Any]) -> dict[str, Any]:
         raise ValueError(f"n_particles must be >= 1, got {opts['n_particles']!r}")
     if opts["estimator"] not in ("ls", "iv"):
         raise ValueError(f"estimator must be 'ls' or 'iv', got {opts['estimator']!r}")
+    if opts["likelihood"] not in LIKELIHOODS:
+        raise ValueError(f"likelihood must be one of {LIKELIHOODS}, got {opts['likelihood']!r}")
+    if not (np.isfinite(opts["likelihood_df"]) and opts["likelihood_df"] > 0):
+        raise ValueError(f"likelihood_df must be positive, got {opts['likelihood_df']!r}")
     if opts["identify_from"] not in IDENTIFY_FROM:
         raise ValueError(
             f"identify_from must be one of {IDENTIFY_FROM}, got {opts['identify_from']!r}"
@@ -362,10 +369,12 @@ def _rls_pf(
         zk = z[:, k]
         seen = np.isfinite(zk)
         if seen.any():
-            with np.errstate(over="ignore"):
-                # An absurd measurement overflows to -inf for every particle: the weights then
-                # recover to uniform (particle.normalise_log_weights) and the PF coasts.
-                loglik = -0.5 * ((np.where(seen, zk, 0.0)[:, None] - x[..., 0]) / sigma) ** 2
+            loglik = log_likelihood(
+                np.where(seen, zk, 0.0)[:, None] - x[..., 0],
+                sigma,
+                opts["likelihood"],
+                opts["likelihood_df"],
+            )
             logw = np.where(seen[:, None], particle.log_likelihood_update(logw, loglik), logw)
         w = np.exp(logw)
         # A batched BLAS product: several times faster than the equivalent einsum here.
@@ -382,6 +391,27 @@ def _rls_pf(
         fed = zk if opts["identify_from"] == "measurements" else filtered[:, k, 0]
         ident.feed(fed)
     return TrackResult(predicted, filtered, used, {"resamples": resamples})
+
+
+def log_likelihood(
+    residual: ArrayLike, sigma: float, kind: str = "gaussian", df: float = 3.0
+) -> NDArray[np.float64]:
+    """log p(z | x) of the PF's weights, up to a constant, from the residual r = z - x_angle.
+
+    ``"gaussian"``: -r^2 / (2 sigma^2), the sensor model. ``"student_t"``: the Student-t density
+    with ``df`` degrees of freedom and scale sigma, -(df + 1)/2 log(1 + r^2 / (df sigma^2)): its
+    tails fall like |r|^-(df + 1) instead of exp(-r^2), so one outlier cannot put all the weight
+    on the particles nearest to it (the robust likelihood of issue 6; the Kalman filters have
+    no such option). An absurd residual overflows to -inf for every particle: the weights then
+    recover to uniform (particle.normalise_log_weights) and the PF coasts.
+    """
+    d = np.asarray(residual, dtype=float) / sigma
+    with np.errstate(over="ignore"):
+        if kind == "gaussian":
+            return -0.5 * d**2
+        if kind == "student_t":
+            return -0.5 * (df + 1.0) * np.log1p(d**2 / df)
+    raise ValueError(f"likelihood must be one of {LIKELIHOODS}, got {kind!r}")
 
 
 def _propagate(
