@@ -23,6 +23,7 @@ scenario:
 
 measurement:
   meas_std_mrad: 0.2  # white Gaussian noise of the angle sensor per axis, mrad: a spot centroid good to a fifteenth of the 3 mrad FOV; the paper gives none
+  faults: {}  # measurement faults applied to every run (aptrack.measure; kinds dropout, blackout, outliers, student_t as in the faults section below): none, the paper's clean sensor; the faults section runs each fault as its own scenario
 
 trackers:  # shared by every tracker unless a variant overrides it; SI units (rad, s)
   meas_std: 2.0e-4  # measurement noise std the trackers assume, rad: the sensor's own (measurement.meas_std_mrad), a tracker that knows its sensor
@@ -108,6 +109,22 @@ sweeps:  # sensitivity of the verdict to the choices most likely to change it; e
     particles:  # N of the PF
       - {trackers.n_particles: 100}  # ten times fewer
       - {trackers.n_particles: 3000}  # three times more
+
+faults:  # measurement-fault scenarios (issue 6): each sets measurement.faults (replacing it) and reruns the trackers below on the sweeps' runs, the same noise realisations as the no-fault reference (paired)
+  variants:  # the trackers run under every fault: a name of the variants section ({} = as defined there, or overrides of it) or a new variant defined the same way
+    rls_pf: {}  # the paper's method, as in Tab. 1
+    rls_pf_robust: {method: rls_pf, likelihood: student_t}  # the paper's PF with the robust Student-t likelihood (trackers.likelihood_df degrees of freedom, scale meas_std): what a likelihood that expects outliers buys
+    kalman: {}  # the paper's baseline, as in Tab. 1
+    rls_kf: {}  # the identification driving a Kalman filter: a linear filter has no robust likelihood to turn to
+  ratios:  # paired ratios reported under every fault (numerator / denominator, as metrics.ratios)
+    - [rls_pf, rls_pf_robust]  # what the robust likelihood buys the paper's PF (above 1: the robust PF is better)
+    - [kalman, rls_pf]  # whether the paper's comparison survives the fault
+  scenarios:  # name: the measurement.faults of the scenario
+    none: {}  # the no-fault reference on the same runs: what each fault costs, and what the robust likelihood costs when nothing is wrong
+    dropouts: {dropout: {fraction: 0.1}}  # 10% of frames lost at random (a missed centroid), the order of a camera with occasional failed spot detections
+    blackout: {blackout: {start_s: 100.0, duration_s: 2.0}}  # 2 s with no measurement (the beam blocked), starting at 100 s, mid-way through the 6 deg/s clockwise circle (85-115 s), where coasting on a wrong model drifts fastest; the re-acquisition time is measured after it
+    outliers: {outliers: {fraction: 0.01, sigma_multiple: 50.0}}  # 1% of frames a false centroid 50 sigma (10 mrad, three FOVs) away on each axis with random signs: a glint no Gaussian likelihood can explain
+    student_t: {student_t: {df: 3.0, match: std}}  # Student-t sensor noise with 3 degrees of freedom (the fewest whole degrees with a finite variance: the heaviest such tails), matched to the Gaussian's std (not its scale parameter), so the noise power is unchanged and only its tails grow: the Kalman filters' assumed variance stays right and any loss is the tails'
 
 figures:
   dpi: 150  # resolution of the PNG figures (the SVGs are vector)

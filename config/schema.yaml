@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: aptrack configuration (config/config.yaml). Non-finite numbers are rejected by aptrack.config before this schema is applied.
 type: object
 additionalProperties: false
-required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, metrics, sweeps, figures]
+required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, metrics, sweeps, faults, figures]
 $defs:
   pair:
     type: array
@@ -57,6 +57,42 @@ $defs:
   positive:
     type: number
     exclusiveMinimum: 0
+  fraction:
+    type: number
+    minimum: 0
+    exclusiveMaximum: 1
+  faults:
+    description: measurement faults (aptrack.measure); an empty mapping is no fault
+    type: object
+    additionalProperties: false
+    properties:
+      dropout:
+        type: object
+        additionalProperties: false
+        required: [fraction]
+        properties:
+          fraction: {$ref: "#/$defs/fraction"}
+      blackout:
+        type: object
+        additionalProperties: false
+        required: [start_s, duration_s]
+        properties:
+          start_s: {type: number, minimum: 0}
+          duration_s: {$ref: "#/$defs/positive"}
+      outliers:
+        type: object
+        additionalProperties: false
+        required: [fraction, sigma_multiple]
+        properties:
+          fraction: {$ref: "#/$defs/fraction"}
+          sigma_multiple: {type: number, minimum: 0}
+      student_t:
+        type: object
+        additionalProperties: false
+        required: [df, match]
+        properties:
+          df: {$ref: "#/$defs/positive"}
+          match: {enum: [std, scale]}
   segment:
     type: object
     required: [kind, duration_s]
@@ -124,9 +160,10 @@ properties:
   measurement:
     type: object
     additionalProperties: false
-    required: [meas_std_mrad]
+    required: [meas_std_mrad, faults]
     properties:
       meas_std_mrad: {$ref: "#/$defs/positive"}
+      faults: {$ref: "#/$defs/faults"}
   trackers:
     $ref: "#/$defs/tracker_params"
     unevaluatedProperties: false
@@ -197,6 +234,32 @@ properties:
           items:
             type: object
             propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_.]*$"}
+  faults:
+    type: object
+    additionalProperties: false
+    required: [variants, ratios, scenarios]
+    properties:
+      variants:
+        type: object
+        minProperties: 1
+        propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+        additionalProperties:
+          $ref: "#/$defs/tracker_params"
+          properties:
+            method: {enum: [rls_pf, kalman, rls_kf]}
+          unevaluatedProperties: false
+      ratios:
+        type: array
+        items:
+          type: array
+          items: {type: string}
+          minItems: 2
+          maxItems: 2
+      scenarios:
+        type: object
+        minProperties: 1
+        propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+        additionalProperties: {$ref: "#/$defs/faults"}
   figures:
     type: object
     additionalProperties: false

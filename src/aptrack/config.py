@@ -128,19 +128,7 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
     for where, params in [("trackers", cfg["trackers"])] + [
         (f"variants.{name}", v) for name, v in cfg["variants"].items()
     ]:
-        for key in ("a_bounds", "b_bounds"):
-            bounds = params.get(key)
-            if bounds is not None and not bounds[0] <= bounds[1]:
-                raise ConfigError(
-                    f"{where}.{key}", f"lower bound {bounds[0]} above upper {bounds[1]}"
-                )
-        upper = params.get("a_bounds", cfg["trackers"]["a_bounds"])[1]
-        if upper * scn["h"] > 1.0:
-            raise ConfigError(
-                f"{where}.a_bounds",
-                f"upper bound {upper} 1/s times h = {scn['h']} s exceeds 1: the model would grow "
-                "by more than e per step and overflow",
-            )
+        _check_bounds(cfg, where, params)
     if cfg["tuning"]["variant"] not in cfg["variants"]:
         raise ConfigError("tuning.variant", f"{cfg['tuning']['variant']!r} is not a variant")
     if cfg["trackers"]["process_noise"] == "tuned":
@@ -152,10 +140,87 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
         for name in pair:
             if name not in cfg["variants"]:
                 raise ConfigError(f"metrics.ratios[{i}]", f"{name!r} is not a defined variant")
+    _check_fault_models(cfg, "measurement.faults", cfg["measurement"]["faults"])
     if cfg.get("_sweep_point") is None:
         _check_sweeps(cfg)
+        _check_faults(cfg)
     if round(steps) > 10**8:
         raise ConfigError("scenario.h", f"duration_s / h = {steps:g} samples is beyond 1e8")
+
+
+def _check_bounds(cfg: Mapping[str, Any], where: str, params: Mapping[str, Any]) -> None:
+    """The (a, b) bounds of a tracker's parameters: ordered, and a stable transition at h."""
+    h = cfg["scenario"]["h"]
+    for key in ("a_bounds", "b_bounds"):
+        bounds = params.get(key)
+        if bounds is not None and not bounds[0] <= bounds[1]:
+            raise ConfigError(f"{where}.{key}", f"lower bound {bounds[0]} above upper {bounds[1]}")
+    upper = params.get("a_bounds", cfg["trackers"]["a_bounds"])[1]
+    if upper * h > 1.0:
+        raise ConfigError(
+            f"{where}.a_bounds",
+            f"upper bound {upper} 1/s times h = {h} s exceeds 1: the model would grow "
+            "by more than e per step and overflow",
+        )
+
+
+def _check_fault_models(cfg: Mapping[str, Any], where: str, faults: Mapping[str, Any]) -> None:
+    """What the schema cannot say of a ``measurement.faults`` mapping (``where`` names it)."""
+    scn = cfg["scenario"]
+    blackout = faults.get("blackout")
+    if blackout is not None:
+        start, length = float(blackout["start_s"]), float(blackout["duration_s"])
+        end, total, hold = start + length, float(scn["duration_s"]), cfg["metrics"]["hold_s"]
+        if end + hold > total * (1 + 1e-9):
+            raise ConfigError(
+                f"{where}.blackout",
+                f"ends at {end:g} s, but the run ({total:g} s) must go on for metrics.hold_s = "
+                f"{hold:g} s after it (the time to re-acquire in)",
+            )
+        h = float(scn["h"])
+        first = math.ceil(start / h - 1e-9)
+        if first * h >= end - 1e-9 * h:
+            raise ConfigError(
+                f"{where}.blackout",
+                f"[{start:g} s, {end:g} s) holds no sample of the {h:g} s sampling period",
+            )
+    student = faults.get("student_t")
+    if student is not None and student["match"] == "std" and student["df"] <= 2:
+        raise ConfigError(
+            f"{where}.student_t.df",
+            f"{student['df']!r}: Student-t noise has a finite std only for df > 2 "
+            "(use match: scale for heavier tails)",
+        )
+
+
+def fault_variants(cfg: Mapping[str, Any]) -> dict[str, dict]:
+    """The trackers of the fault scenarios: each ``faults.variants`` entry over its namesake.
+
+    An entry named after a variant of the ``variants`` section overrides it (``{}`` keeps it
+    as it is); any other entry is a new variant and names its ``method``.
+    """
+    return {
+        name: {**cfg["variants"].get(name, {}), **spec}
+        for name, spec in cfg["faults"]["variants"].items()
+    }
+
+
+def _check_faults(cfg: Mapping[str, Any]) -> None:
+    for name, spec in fault_variants(cfg).items():
+        where = f"faults.variants.{name}"
+        if "method" not in spec:
+            raise ConfigError(where, f"{name!r} is not a defined variant, so it needs a method")
+        if spec.get("process_noise") == "tuned":
+            raise ConfigError(
+                f"{where}.process_noise", "'tuned' is not available under the fault scenarios"
+            )
+        _check_bounds(cfg, where, spec)
+    for i, pair in enumerate(cfg["faults"]["ratios"]):
+        for name in pair:
+            if name not in cfg["faults"]["variants"]:
+                raise ConfigError(f"faults.ratios[{i}]", f"{name!r} is not in faults.variants")
+    for name, faults in cfg["faults"]["scenarios"].items():
+        _check_fault_models(cfg, f"faults.scenarios.{name}", faults)
 
 
 def apply_overrides(cfg: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict:
@@ -182,6 +247,20 @@ def sweep_point(cfg: Mapping[str, Any], name: str, index: int) -> dict:
     """The config of one sweep point: the overrides applied, the sweeps' run count."""
     point = apply_overrides(cfg, cfg["sweeps"]["points"][name][index])
     point["monte_carlo"] = {**point["monte_carlo"], "runs": cfg["sweeps"]["runs"]}
+    return point
+
+
+def fault_point(cfg: Mapping[str, Any], name: str) -> dict:
+    """The config of one fault scenario.
+
+    ``measurement.faults`` replaced by the scenario's, the sweeps' run count (the same noise
+    realisations as every sweep point), and the fault trackers (:func:`fault_variants`) among
+    the variants.
+    """
+    point = json.loads(json.dumps(cfg))
+    point["measurement"]["faults"] = point["faults"]["scenarios"][name]
+    point["monte_carlo"] = {**point["monte_carlo"], "runs": cfg["sweeps"]["runs"]}
+    point["variants"] = {**point["variants"], **fault_variants(point)}
     return point
 
 
