@@ -174,16 +174,27 @@ rule metrics:
 SWEEP_POINTS = [
     (name, i) for name, points in CFG["sweeps"]["points"].items() for i in range(len(points))
 ]
-# Each tracker run of the sweeps, keyed by what it sees: points that change nothing a tracker
-# reads (the Kalman's q, for the PF) share its run instead of repeating it.
+FAULTS = list(CFG["faults"]["scenarios"])
+FAULT_VARIANTS = list(CFG["faults"]["variants"])
+# Each tracker run of the sweeps and the fault scenarios, keyed by what it sees: points that
+# change nothing a tracker reads (the Kalman's q, for the PF) share its run instead of repeating
+# it, and the no-fault reference shares the default sweep point's runs. The value is the
+# sweep-track arguments of the first job with the key.
 SWEEP_TRACK = {}
 SWEEP_KEYS = {}
 for _name, _i in SWEEP_POINTS:
     _point = aptrack_config.sweep_point(CFG, _name, _i)
     for _variant in CFG["sweeps"]["variants"]:
         _key = aptrack_config.sweep_track_key(_point, _variant)
-        SWEEP_TRACK.setdefault(_key, (_name, _i, _variant))
+        SWEEP_TRACK.setdefault(_key, f"--sweep {_name} --point {_i} --variant {_variant}")
         SWEEP_KEYS[(_name, _i, _variant)] = _key
+FAULT_KEYS = {}
+for _fault in FAULTS:
+    _point = aptrack_config.fault_point(CFG, _fault)
+    for _variant in FAULT_VARIANTS:
+        _key = aptrack_config.sweep_track_key(_point, _variant)
+        SWEEP_TRACK.setdefault(_key, f"--fault {_fault} --variant {_variant}")
+        FAULT_KEYS[(_fault, _variant)] = _key
 
 
 rule sweep_track:
@@ -203,8 +214,7 @@ rule sweep_track:
     conda:
         ENV
     shell:
-        "python -m aptrack sweep-track --sweep {params.job[0]} --point {params.job[1]}"
-        " --variant {params.job[2]} --out {output:q} > {log:q} 2>&1"
+        "python -m aptrack sweep-track {params.job} --out {output:q} > {log:q} 2>&1"
 
 
 def sweep_tracks(wildcards):
@@ -243,6 +253,42 @@ rule sweep:
         " > {log:q} 2>&1"
 
 
+def fault_tracks(wildcards):
+    return {
+        v: f"data/sweeps/tracks/{FAULT_KEYS[(wildcards.fault, v)]}.npz" for v in FAULT_VARIANTS
+    }
+
+
+rule fault:
+    input:
+        unpack(fault_tracks),
+        code=code("evaluate.py", "metrics.py", "measure.py", "scenario.py", "store.py"),
+    output:
+        indicators="data/faults/{fault}_indicators.csv",
+        ratios="data/faults/{fault}_ratios.csv",
+    wildcard_constraints:
+        fault="|".join(FAULTS),
+    params:
+        cfg=lambda w: aptrack_config.section_json(
+            aptrack_config.fault_point(CFG, w.fault),
+            "seed", "scenario", "measurement", "monte_carlo", "metrics",
+        )
+        + aptrack_config.section_json(
+            {"faults": {k: CFG["faults"][k] for k in ("variants", "ratios")}, "order": FAULTS},
+            "faults", "order",
+        ),
+        tracks=lambda w, input: " ".join(f"{v}={input[v]}" for v in FAULT_VARIANTS),
+    log:
+        "logs/faults/{fault}.log",
+    benchmark:
+        "logs/benchmarks/fault_{fault}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack fault --fault {wildcards.fault} --tracks {params.tracks}"
+        " --indicators {output.indicators:q} --ratios {output.ratios:q} > {log:q} 2>&1"
+
+
 rule collect:
     input:
         code("report.py", "store.py"),
@@ -250,6 +296,8 @@ rule collect:
         main_ratios="data/main/ratios.csv",
         sweep_indicators=[f"data/sweeps/{n}/{i}_indicators.csv" for n, i in SWEEP_POINTS],
         sweep_ratios=[f"data/sweeps/{n}/{i}_ratios.csv" for n, i in SWEEP_POINTS],
+        fault_indicators=[f"data/faults/{f}_indicators.csv" for f in FAULTS],
+        fault_ratios=[f"data/faults/{f}_ratios.csv" for f in FAULTS],
     output:
         indicators="data/indicators.csv",
         ratios="data/ratios.csv",
@@ -261,9 +309,10 @@ rule collect:
         ENV
     shell:
         "python -m aptrack collect --main-indicators {input.main_indicators:q}"
-        " --main-ratios {input.main_ratios:q} --sweep-indicators {input.sweep_indicators:q}"
-        " --sweep-ratios {input.sweep_ratios:q} --indicators {output.indicators:q}"
-        " --ratios {output.ratios:q} > {log:q} 2>&1"
+        " --main-ratios {input.main_ratios:q}"
+        " --sweep-indicators {input.sweep_indicators:q} {input.fault_indicators:q}"
+        " --sweep-ratios {input.sweep_ratios:q} {input.fault_ratios:q}"
+        " --indicators {output.indicators:q} --ratios {output.ratios:q} > {log:q} 2>&1"
 
 
 rule fig4:

@@ -184,10 +184,28 @@ def _point_data(cfg: dict, sweep: str, point: int) -> tuple[dict, dict]:
     return pcfg, measure.measurements(scenario.build(pcfg["scenario"]), pcfg)
 
 
+def _fault_data(cfg: dict, fault: str) -> tuple[dict, dict]:
+    """A fault scenario's config and its faulty measurements (regenerated, as a sweep point's)."""
+    from . import measure, scenario
+
+    if fault not in cfg["faults"]["scenarios"]:
+        raise config_mod.ConfigError(
+            "faults.scenarios",
+            f"no fault scenario named {fault!r}; defined: {sorted(cfg['faults']['scenarios'])}",
+        )
+    pcfg = config_mod.fault_point(cfg, fault)
+    return pcfg, measure.measurements(scenario.build(pcfg["scenario"]), pcfg)
+
+
 def _cmd_sweep_track(args: argparse.Namespace, cfg: dict) -> None:
     from . import store
 
-    pcfg, data = _point_data(cfg, args.sweep, args.point)
+    if args.fault is not None:
+        pcfg, data = _fault_data(cfg, args.fault)
+    elif args.sweep is not None and args.point is not None:
+        pcfg, data = _point_data(cfg, args.sweep, args.point)
+    else:
+        raise SystemExit("aptrack sweep-track: give --sweep and --point, or --fault")
     _, res = run_variant(pcfg, args.variant, data["z"])
     with atomic_path(args.out) as tmp:
         store.save_npz(tmp, predicted=res.predicted)
@@ -214,6 +232,48 @@ def _cmd_sweep(args: argparse.Namespace, cfg: dict) -> None:
     first, *rest = cfg["sweeps"]["variants"]
     ratio_rows = [
         r for other in rest for r in evaluate.ratios(per_run, pcfg, other, first, h, extra)
+    ]
+    with atomic_path(args.indicators) as tmp:
+        store.save_csv(tmp, rows)
+    with atomic_path(args.ratios) as tmp:
+        store.save_csv(tmp, ratio_rows)
+
+
+def _cmd_fault(args: argparse.Namespace, cfg: dict) -> None:
+    import json
+
+    import numpy as np
+
+    from . import evaluate, measure, store
+
+    pcfg, data = _fault_data(cfg, args.fault)
+    faults = cfg["faults"]["scenarios"][args.fault]
+    extra = {
+        "sweep": "faults",
+        "point": list(cfg["faults"]["scenarios"]).index(args.fault),
+        "setting": json.dumps({"measurement.faults": faults}, sort_keys=True),
+    }
+    t, truth = data["t"], data["truth"]
+    gap = measure.gap_end(pcfg, t)
+    per_run = {}
+    for spec in args.tracks:
+        variant, path = spec.split("=", 1)
+        predicted = store.load_npz(path)["predicted"]
+        bad = int(np.count_nonzero(~np.isfinite(predicted)))
+        # The log says it; the indicators carry it (NaN propagates into margin and RMSE).
+        print(f"{args.fault} / {variant}: {bad} non-finite predictions of {predicted.size}")
+        errors = evaluate.tracking_errors(truth, predicted)
+        per_run[variant] = evaluate.run_indicators(errors, t, pcfg)
+        if gap is not None:
+            for axis, err in errors.items():
+                per_run[variant][axis].update(evaluate.reacquisition(err, t, pcfg, gap))
+    indicators = evaluate.INDICATORS + (evaluate.REACQUISITION if gap is not None else ())
+    rows = evaluate.summarise(per_run, pcfg, extra, indicators)
+    h = float(pcfg["scenario"]["h"])
+    ratio_rows = [
+        r
+        for num, den in cfg["faults"]["ratios"]
+        for r in evaluate.ratios(per_run, pcfg, num, den, h, extra)
     ]
     with atomic_path(args.indicators) as tmp:
         store.save_csv(tmp, rows)
@@ -281,8 +341,9 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "tune": (_cmd_tune, "choose the tuned baseline's process noise on held-out runs"),
     "track": (_cmd_track, "run one tracker variant on every Monte Carlo run"),
     "metrics": (_cmd_metrics, "Tab. 1's indicators of every run, their CIs and paired ratios"),
-    "sweep-track": (_cmd_sweep_track, "one tracker at one sensitivity point"),
+    "sweep-track": (_cmd_sweep_track, "one tracker at one sensitivity point or fault scenario"),
     "sweep": (_cmd_sweep, "one sensitivity point's indicators and ratios from its tracks"),
+    "fault": (_cmd_fault, "one fault scenario's indicators, re-acquisition and ratios"),
     "collect": (_cmd_collect, "merge Tab. 1's and the sweeps' indicators into long form"),
     "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
@@ -320,14 +381,21 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--fig4-data", {**_REQ, "help": "Fig. 4 bands .npz to write"}),
     ],
     "sweep-track": [
-        ("--sweep", {**_REQ, "help": "a key of sweeps.points"}),
-        ("--point", {**_REQ, "type": int, "help": "index of the point"}),
-        ("--variant", {**_REQ, "help": "a variant of sweeps.variants"}),
+        ("--sweep", {"help": "a key of sweeps.points (with --point)"}),
+        ("--point", {"type": int, "help": "index of the point"}),
+        ("--fault", {"help": "a key of faults.scenarios (instead of --sweep and --point)"}),
+        ("--variant", {**_REQ, "help": "a variant of sweeps.variants or faults.variants"}),
         ("--out", {**_REQ, "help": "track .npz to write"}),
     ],
     "sweep": [
         ("--sweep", {**_REQ, "help": "a key of sweeps.points"}),
         ("--point", {**_REQ, "type": int, "help": "index of the point"}),
+        ("--tracks", {**_REQ, "nargs": "+", "help": "VARIANT=PATH pairs"}),
+        ("--indicators", {**_REQ, "help": "summary CSV to write"}),
+        ("--ratios", {**_REQ, "help": "ratio CSV to write"}),
+    ],
+    "fault": [
+        ("--fault", {**_REQ, "help": "a key of faults.scenarios"}),
         ("--tracks", {**_REQ, "nargs": "+", "help": "VARIANT=PATH pairs"}),
         ("--indicators", {**_REQ, "help": "summary CSV to write"}),
         ("--ratios", {**_REQ, "help": "ratio CSV to write"}),

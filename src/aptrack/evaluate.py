@@ -16,7 +16,7 @@ that never lose lock compare as 1, not 0/0).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -24,8 +24,24 @@ import numpy as np
 from . import metrics
 
 INDICATORS = ("error_margin", "rmse", "response_time", "lose_tracking")
-UNITS = {"error_margin": "mrad", "rmse": "mrad", "response_time": "s", "lose_tracking": "s"}
-SCALE = {"error_margin": 1e3, "rmse": 1e3, "response_time": 1.0, "lose_tracking": 1.0}
+#: After a blackout (issue 6): the time to re-acquire, and whether the run re-acquired at all.
+REACQUISITION = ("reacquisition_time", "reacquired")
+UNITS = {
+    "error_margin": "mrad",
+    "rmse": "mrad",
+    "response_time": "s",
+    "lose_tracking": "s",
+    "reacquisition_time": "s",
+    "reacquired": "fraction",
+}
+SCALE = {
+    "error_margin": 1e3,
+    "rmse": 1e3,
+    "response_time": 1.0,
+    "lose_tracking": 1.0,
+    "reacquisition_time": 1.0,
+    "reacquired": 1.0,
+}
 AXES = ("azimuth", "elevation", "radial")
 
 
@@ -75,6 +91,7 @@ def summarise(
     per_run: Mapping[str, Mapping[str, Mapping[str, np.ndarray]]],
     cfg: Mapping[str, Any],
     extra: Mapping[str, Any] | None = None,
+    indicators: Sequence[str] = INDICATORS,
 ) -> list[dict[str, Any]]:
     """Long-form summary rows: one per variant, axis and indicator, in Tab. 1's units.
 
@@ -86,12 +103,14 @@ def summarise(
         The config (``metrics``: ``ci_level``, ``ci_method``, ``n_boot``; ``seed``).
     extra
         Columns added to every row (a sweep's setting, say).
+    indicators
+        The indicators summarised (keys of :data:`UNITS`): Tab. 1's four by default.
     """
     m = cfg["metrics"]
     rows = []
     for variant, axes in per_run.items():
         for axis, values in axes.items():
-            for ind in INDICATORS:
+            for ind in indicators:
                 x = values[ind] * SCALE[ind]
                 mean, lo, hi = metrics.mean_ci(
                     x, m["ci_level"], method=m["ci_method"], seed=cfg["seed"], n_boot=m["n_boot"]
@@ -110,6 +129,45 @@ def summarise(
                     }
                 )
     return rows
+
+
+def reacquisition(
+    error: np.ndarray, t: np.ndarray, cfg: Mapping[str, Any], gap_end: float
+) -> dict[str, np.ndarray]:
+    """Re-acquisition after a measurement gap, per run.
+
+    The rule: the re-acquisition time is the time from ``gap_end`` (the first sample after the
+    gap) to the start of the first *settled lock* at or after it, the same rule as the response
+    time (:mod:`aptrack.metrics`): the error within ``metrics.settle_band`` of the FOV for
+    ``metrics.hold_s``. It is 0 when the lock holds across the gap's end. A run that never
+    settles again before the end is not re-acquired and is charged the rest of the run (from
+    ``gap_end`` to the end), as a failure to acquire is charged the whole run.
+
+    Parameters
+    ----------
+    error
+        ``(R, T)`` tracking errors, rad.
+    t
+        ``(T,)`` sample times, s.
+    cfg
+        The config (``metrics``).
+    gap_end
+        The end of the gap on the clock of ``t`` (:func:`aptrack.measure.gap_end`).
+
+    Returns
+    -------
+    dict
+        ``reacquisition_time`` (R,) in s and ``reacquired`` (R,) 1.0 or 0.0.
+    """
+    fov = cfg["metrics"]["fov_mrad"] * 1e-3
+    ind = metrics.indicators(error, t, fov, **indicator_options(cfg), segment_starts=[gap_end])
+    time = np.asarray(ind["segment_response_time"], dtype=float)[..., 0]
+    dt = float(t[1] - t[0])
+    rest = (t.size - np.searchsorted(t, gap_end - 1e-6 * dt)) * dt
+    # A settled lock starts at least one sample before the end, so only a failure is charged
+    # the whole rest.
+    reacquired = time < rest - 0.5 * dt
+    return {"reacquisition_time": time, "reacquired": reacquired.astype(float)}
 
 
 def ratios(

@@ -1,4 +1,4 @@
-"""The sensor: the angles of Sec. 3's experiment as the tracking camera measures them, and its faults.
+"""The sensor: the angles of Sec. 3's experiment as the tracking camera measures them; faults.
 
 Each Monte Carlo run adds its own white Gaussian noise (``measurement.meas_std_mrad`` per axis)
 to the true azimuth and elevation of eq. (15). Run i draws from the i-th child of the
@@ -330,4 +330,3 @@ def describe(faults: Mapping[str, Mapping[str, Any]]) -> str:
         else:
             parts.append(f"Student-t noise, df {f['df']:g} (same {f.get('match', 'std')})")
     return ", ".join(parts) or "none"
-
