@@ -248,6 +248,41 @@ for sweep in cfg["sweeps"]["points"]:
     )
 
 # %% [markdown]
+# ## Measurement faults
+# The paper's sensor never fails. Each fault scenario (`faults.scenarios`) corrupts the
+# measurements of the sweeps' runs, which are the no-fault reference's (`none`) noise
+# realisations, so every comparison is paired, and reruns four trackers: the paper's PF
+# (`rls_pf`), the same PF with a robust Student-t likelihood (`rls_pf_robust`), the Kalman
+# baseline and the identification driving a Kalman filter (`rls_kf`). A lost sample is NaN, and
+# every tracker coasts through it. **Re-acquisition** after a blackout is the time from the
+# gap's end to the first settled lock, by the response time's rule (the error within
+# `metrics.settle_band` of the FOV for `metrics.hold_s`): 0 if the lock holds across the gap's
+# end. A run that never settles again is counted as not re-acquired and charged the rest of the
+# run, so the mean time of a tracker that fails is a floor, not an estimate.
+
+# %%
+fault_rows = report.fault_table(all_summary, cfg, AXIS)
+display(
+    report.table(
+        fault_rows,
+        list(fault_rows[0]),
+        caption=f"Tab. 1's indicators under each fault ({AXIS} error, {FOV:g} mrad FOV, "
+        f"{cfg['sweeps']['runs']} paired runs, mean [95% CI]); re-acquisition: held "
+        f"{cfg['metrics']['hold_s']:g} s within {cfg['metrics']['settle_band']:g} FOV",
+    )
+)
+fault_ratio_rows = report.fault_ratio_table(all_ratios, cfg, AXIS)
+display(
+    report.table(
+        fault_ratio_rows,
+        list(fault_ratio_rows[0]),
+        caption="Paired ratios under each fault (faults.ratios): above 1, the denominator is "
+        "better",
+    )
+)
+display(Markdown(report.fault_text(all_ratios, all_summary, cfg, AXIS)))
+
+# %% [markdown]
 # ## Identification diagnostics
 
 # %%

@@ -313,7 +313,7 @@ def measurements(
 
 
 def describe(faults: Mapping[str, Mapping[str, Any]]) -> str:
-    """A short human-readable label of a ``measurement.faults`` mapping (``"none"`` if empty)."""
+    """A short label of a ``measurement.faults`` mapping (``"no fault"`` if empty)."""
     parts = []
     for kind in FAULT_KINDS:
         f = faults.get(kind)
@@ -329,4 +329,4 @@ def describe(faults: Mapping[str, Mapping[str, Any]]) -> str:
             )
         else:
             parts.append(f"Student-t noise, df {f['df']:g} (same {f.get('match', 'std')})")
-    return ", ".join(parts) or "none"
+    return ", ".join(parts) or "no fault"

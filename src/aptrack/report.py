@@ -479,3 +479,197 @@ def sensitivity_rows(
             )
         rows.append(row)
     return rows
+
+
+def _fault_rows(rows: list[dict[str, str]], cfg: Mapping[str, Any]) -> dict[str, list[dict]]:
+    """The rows of ``data/indicators.csv`` or ``data/ratios.csv`` of each fault scenario."""
+    names = list(cfg["faults"]["scenarios"])
+    out: dict[str, list[dict]] = {name: [] for name in names}
+    for r in rows:
+        if r["sweep"] == "faults" and int(r["point"]) < len(names):
+            out[names[int(r["point"])]].append(r)
+    return out
+
+
+def fault_label(cfg: Mapping[str, Any], name: str) -> str:
+    """A fault scenario's name and what it does (``blackout: blackout 2 s from 100 s``)."""
+    from .measure import describe
+
+    return f"{name}: {describe(cfg['faults']['scenarios'][name])}"
+
+
+def fault_table(
+    summary: list[dict[str, str]], cfg: Mapping[str, Any], axis: str
+) -> list[dict[str, str]]:
+    """Tab. 1's four indicators under each fault for each tracker, with CIs, and re-acquisition.
+
+    Parameters
+    ----------
+    summary
+        Rows of ``data/indicators.csv`` (the fault rows have ``sweep == "faults"`` and
+        ``point`` the scenario's index in ``faults.scenarios``).
+    cfg
+        The config (``faults``).
+    axis
+        The error reported (``metrics.tab1_axis``).
+
+    Returns
+    -------
+    list of dict
+        One row per scenario and tracker; ``re-acquisition / s`` and ``re-acquired`` are blank
+        for a scenario without a blackout.
+    """
+    heads = {
+        "error_margin": "error margin / mrad",
+        "rmse": "RMSE / mrad",
+        "response_time": "response time / s",
+        "lose_tracking": "lose tracking / s",
+        "reacquisition_time": "re-acquisition / s",
+    }
+    out = []
+    for name, rows in _fault_rows(summary, cfg).items():
+        by = {(r["tracker"], r["indicator"]): r for r in rows if r["axis"] == axis}
+        for tracker in cfg["faults"]["variants"]:
+            row = {"fault": fault_label(cfg, name), "tracker": tracker}
+            for ind, head in heads.items():
+                r = by.get((tracker, ind))
+                row[head] = (
+                    with_ci(float(r["mean"]), float(r["ci_low"]), float(r["ci_high"])) if r else ""
+                )
+            r = by.get((tracker, "reacquired"))
+            row["re-acquired"] = (
+                f"{round(float(r['mean']) * int(r['runs']))} of {r['runs']} runs" if r else ""
+            )
+            out.append(row)
+    return out
+
+
+def _which_better(lo: float, hi: float, numerator: str, denominator: str) -> str:
+    """The verdict of a paired ratio numerator / denominator of a smaller-is-better indicator."""
+    if lo > 1.0:
+        return f"{denominator} better"
+    if hi < 1.0:
+        return f"{numerator} better"
+    return "no significant difference"
+
+
+def fault_ratio_table(
+    ratios: list[dict[str, str]], cfg: Mapping[str, Any], axis: str
+) -> list[dict[str, str]]:
+    """The paired ratios of ``faults.ratios`` under each fault, with CIs and verdicts."""
+    out = []
+    for name, rows in _fault_rows(ratios, cfg).items():
+        for num, den in cfg["faults"]["ratios"]:
+            row = {"fault": fault_label(cfg, name), "ratio": f"{num} / {den}"}
+            for ind in ("rmse", "error_margin", "lose_tracking"):
+                r = next(
+                    (
+                        r
+                        for r in rows
+                        if (r["numerator"], r["denominator"], r["axis"], r["indicator"])
+                        == (num, den, axis, ind)
+                    ),
+                    None,
+                )
+                if r is None:
+                    row[ind] = ""
+                    continue
+                lo, hi = float(r["ci_low"]), float(r["ci_high"])
+                row[ind] = f"{with_ci(float(r['ratio']), lo, hi)} {_which_better(lo, hi, num, den)}"
+            out.append(row)
+    return out
+
+
+def fault_text(
+    ratios: list[dict[str, str]],
+    summary: list[dict[str, str]],
+    cfg: Mapping[str, Any],
+    axis: str,
+    plain: str = "rls_pf",
+    robust: str = "rls_pf_robust",
+) -> str:
+    """What the robust likelihood buys, and who re-acquires after the blackout, from the data.
+
+    Parameters
+    ----------
+    ratios, summary
+        Rows of ``data/ratios.csv`` and ``data/indicators.csv``.
+    cfg
+        The config (``faults``).
+    axis
+        The error reported.
+    plain, robust
+        The PF with the Gaussian likelihood and the robust one; their paired ratio
+        ``plain / robust`` must be among ``faults.ratios``.
+    """
+    if [plain, robust] not in [list(p) for p in cfg["faults"]["ratios"]]:
+        return f"No `{plain}` / `{robust}` ratio is configured (`faults.ratios`)."
+    verdicts: dict[str, list[str]] = {}
+    details = []
+    for name, rows in _fault_rows(ratios, cfg).items():
+        found = {
+            r["indicator"]: r
+            for r in rows
+            if (r["numerator"], r["denominator"], r["axis"]) == (plain, robust, axis)
+        }
+        if "rmse" not in found:
+            continue
+        r = found["rmse"]
+        lo, hi = float(r["ci_low"]), float(r["ci_high"])
+        verdict = _which_better(lo, hi, plain, robust)
+        verdicts.setdefault(verdict, []).append(name)
+        lose = found["lose_tracking"]
+        details.append(
+            f"{name} {with_ci(float(r['ratio']), lo, hi)} (lose tracking "
+            f"{with_ci(float(lose['ratio']), float(lose['ci_low']), float(lose['ci_high']))})"
+        )
+    if not details:
+        return "No fault scenario has been evaluated."
+    runs = next((r["runs"] for rows in _fault_rows(ratios, cfg).values() for r in rows), "?")
+    parts = [
+        f"**What the robust likelihood buys.** Paired over the same {runs} runs, the {axis} "
+        f"RMSE of `{plain}` (Gaussian likelihood) over that of `{robust}` (Student-t "
+        f"likelihood, {cfg['trackers']['likelihood_df']:g} degrees of freedom) is: "
+        + "; ".join(details)
+        + " (above 1: the robust PF is better)."
+    ]
+    labels = {
+        f"{robust} better": "the robust PF is significantly better under {}",
+        f"{plain} better": "the robust PF is significantly worse under {}",
+        "no significant difference": "there is no significant difference under {}",
+    }
+    said = [
+        text.format(", ".join(verdicts[key])) for key, text in labels.items() if key in verdicts
+    ]
+    parts.append("On the RMSE, " + "; ".join(said) + ".")
+    # Re-acquisition after any blackout: a tracker that does not re-acquire is a finding.
+    for name, rows in _fault_rows(summary, cfg).items():
+        got = {
+            r["tracker"]: r for r in rows if r["axis"] == axis and r["indicator"] == "reacquired"
+        }
+        if not got:
+            continue
+        times = {
+            r["tracker"]: r
+            for r in rows
+            if r["axis"] == axis and r["indicator"] == "reacquisition_time"
+        }
+        failed = {
+            t: (int(r["runs"]) - round(float(r["mean"]) * int(r["runs"])), int(r["runs"]))
+            for t, r in got.items()
+        }
+        fastest = min(times, key=lambda t: float(times[t]["mean"]))
+        slowest = max(times, key=lambda t: float(times[t]["mean"]))
+        lost = [f"`{t}` in {k} of {n} runs" for t, (k, n) in failed.items() if k]
+        parts.append(
+            f"After the blackout of `{name}`, the mean re-acquisition time ranges from "
+            f"{fmt(float(times[fastest]['mean']))} s (`{fastest}`) to "
+            f"{fmt(float(times[slowest]['mean']))} s (`{slowest}`); "
+            + (
+                "every tracker re-acquired in every run."
+                if not lost
+                else "failed to re-acquire before the end of the run (charged the rest of the "
+                "run): " + ", ".join(lost) + "."
+            )
+        )
+    return " ".join(parts)
