@@ -111,11 +111,73 @@ def test_tab1_and_indicators(built):
         rows = list(csv.DictReader(fh))
     main = [r for r in rows if r["sweep"] == "main"]
     assert len(main) == len(cfg["variants"]) * 3 * 4
+    faults = [r for r in rows if r["sweep"] == "faults"]
     n_points = sum(len(p) for p in cfg["sweeps"]["points"].values())
-    assert len(rows) - len(main) == n_points * len(cfg["sweeps"]["variants"]) * 3 * 4
+    assert len(rows) - len(main) - len(faults) == n_points * len(cfg["sweeps"]["variants"]) * 3 * 4
     assert {r["axis"] for r in rows} == {"azimuth", "elevation", "radial"}
     html = (workdir / "report" / "report.html").read_text()
     assert "Fig. 4." in html and "Tab. 1 (radial error" in html and "Verdict" in html
+
+
+def test_fault_scenarios(built):
+    """Every fault scenario's indicators, for every fault tracker, with re-acquisition after
+    the blackout; every tracker's predictions finite; the report's section."""
+    import csv
+    import json
+
+    import numpy as np
+
+    from aptrack import config, store
+
+    workdir, _, cfg = built
+    names = list(cfg["faults"]["scenarios"])
+    trackers = list(cfg["faults"]["variants"])
+    with open(workdir / "data" / "indicators.csv") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["sweep"] == "faults"]
+    for i, name in enumerate(names):
+        mine = [r for r in rows if int(r["point"]) == i]
+        faults = cfg["faults"]["scenarios"][name]
+        assert json.loads(mine[0]["measurement.faults"]) == faults
+        extra = 2 if "blackout" in faults else 0
+        assert len(mine) == len(trackers) * 3 * (4 + extra), name
+        assert {r["tracker"] for r in mine} == set(trackers)
+        assert all(int(r["runs"]) == cfg["sweeps"]["runs"] for r in mine)
+        with open(workdir / "data" / "faults" / f"{name}_indicators.csv") as fh:
+            assert len(list(csv.DictReader(fh))) == len(mine)
+        point = config.fault_point(cfg, name)
+        for tracker in trackers:
+            key = config.sweep_track_key(point, tracker)
+            predicted = store.load_npz(workdir / "data" / "sweeps" / "tracks" / f"{key}.npz")
+            assert np.all(np.isfinite(predicted["predicted"])), (name, tracker)
+    reacq = [r for r in rows if r["indicator"] == "reacquisition_time" and r["axis"] == "radial"]
+    assert {r["tracker"] for r in reacq} == set(trackers)
+    with open(workdir / "data" / "ratios.csv") as fh:
+        ratios = [r for r in csv.DictReader(fh) if r["sweep"] == "faults"]
+    assert len(ratios) == len(names) * len(cfg["faults"]["ratios"]) * 3 * 4
+    html = (workdir / "report" / "report.html").read_text()
+    assert "Measurement faults" in html and "What the robust likelihood buys" in html
+    assert "re-acquisition / s" in html
+
+
+def test_fault_setting_reruns_only_that_fault(built, tmp_path):
+    import copy
+    from collections import Counter
+
+    workdir, _, cfg = built
+    changed = copy.deepcopy(cfg)  # the scenarios' order is kept: it numbers their rows
+    changed["faults"]["scenarios"]["outliers"]["outliers"]["sigma_multiple"] = 20.0
+    other = tmp_path / "outliers.yaml"
+    other.write_text(yaml.safe_dump(changed, sort_keys=False))
+    res = snakemake(workdir, other, "-n")
+    assert res.returncode == 0, res.stderr
+    jobs = Counter(re.findall(r"^rule (\w+):", res.stdout + res.stderr, flags=re.M))
+    jobs.pop("all", None)
+    assert jobs == {
+        "sweep_track": len(cfg["faults"]["variants"]),
+        "fault": 1,
+        "collect": 1,
+        "report": 1,
+    }, res.stdout
 
 
 def test_rebuild_gives_identical_data(built, tmp_path):
@@ -157,6 +219,7 @@ EVERYTHING = {
     "metrics",
     "sweep_track",
     "sweep",
+    "fault",
     "collect",
     "fig3",
     "fig4",
@@ -205,7 +268,16 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     assert planned() == {"fig3", "fig4", "report"}
     build()
     edit("particle.py")
-    assert planned() == {"track", "metrics", "sweep_track", "sweep", "collect", "fig4", "report"}
+    assert planned() == {
+        "track",
+        "metrics",
+        "sweep_track",
+        "sweep",
+        "fault",
+        "collect",
+        "fig4",
+        "report",
+    }
     build()
     edit("scenario.py")
     assert planned() == EVERYTHING
