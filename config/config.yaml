@@ -46,6 +46,7 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   kalman_params: [0.0, 0.0]  # (a, b) of the Kalman baseline: the constant-acceleration model, the usual third-order tracking filter
   regularisation: 1.0  # regularised PF (Musso, Oudjane & Le Gland 2001): a Gaussian-kernel jitter after each resampling at this multiple of the optimal bandwidth; without it a process noise this small lets the resampled copies collapse and the PF diverge in the initial transient (0 = the plain bootstrap PF)
   likelihood: gaussian  # the PF's measurement likelihood: gaussian = the sensor model; student_t = a robust Student-t of the same scale (meas_std), for outliers and heavy-tailed noise (issue 6's fault scenarios show what it buys)
+  identify_gate: 10.0  # validation gate of the identification's feed, in predictive std (sqrt(prediction variance + meas_std^2)): a measurement farther than that from the prediction is not fed to eq. (5)-(6); 10 std never rejects Gaussian noise (p ~ 1e-23) but keeps one gross outlier (1 rad, say) from throwing (a, b) off for the forgetting memory; null = feed everything, as the paper
   likelihood_df: 3.0  # degrees of freedom of the student_t likelihood: 3, the heaviest tails with a finite variance
   pf_process_noise: null  # the PF's own process noise PSD, rad^2/s^5; null = process_noise, the same model as the Kalman filter
 

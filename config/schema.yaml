@@ -39,6 +39,10 @@ $defs:
       rls_windup_factor: {$ref: "#/$defs/positive"}
       likelihood: {enum: [gaussian, student_t]}
       likelihood_df: {$ref: "#/$defs/positive"}
+      identify_gate:
+        oneOf:
+          - {type: "null"}
+          - {$ref: "#/$defs/positive"}
       a_bounds: {$ref: "#/$defs/pair"}
       b_bounds:
         oneOf:
@@ -167,7 +171,7 @@ properties:
   trackers:
     $ref: "#/$defs/tracker_params"
     unevaluatedProperties: false
-    required: [meas_std, process_noise, process_noise_model, prior_std, n_particles, resampling, resample_threshold, forgetting, alpha, identify_from, estimator, rls_prior, rls_prior_std, rls_windup_factor, a_bounds, b_bounds, fixed_params, kalman_params, regularisation, likelihood, likelihood_df, pf_process_noise]
+    required: [meas_std, process_noise, process_noise_model, prior_std, n_particles, resampling, resample_threshold, forgetting, alpha, identify_from, estimator, rls_prior, rls_prior_std, rls_windup_factor, a_bounds, b_bounds, fixed_params, kalman_params, regularisation, likelihood, likelihood_df, identify_gate, pf_process_noise]
   tuning:
     type: object
     additionalProperties: false

@@ -390,13 +390,54 @@ class ForgettingRLS:
             over = trace > max_cov
             factor = np.where(over, max_cov / np.where(over, trace, 1.0), 1.0)
             return P * factor[..., None, None]
-        eigenvalues, vectors = np.linalg.eigh(P)
-        over = eigenvalues[..., -1] > max_cov
-        capped = np.einsum(
-            "...ik,...k,...jk->...ij", vectors, np.minimum(eigenvalues, max_cov), vectors
-        )
-        # Runs within the bound keep P bit for bit (no eigendecomposition round trip).
-        return np.where(over[..., None, None], capped, P)
+        return cap_eigenvalues(P, max_cov)
+
+
+def _sym2_eigenvalues(
+    p00: NDArray[np.float64], p01: NDArray[np.float64], p11: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Eigenvalues (top, low) of the symmetric 2 x 2 matrices [[p00, p01], [p01, p11]]."""
+    mid = 0.5 * (p00 + p11)
+    half = 0.5 * (p00 - p11)
+    rad = np.sqrt(half * half + p01 * p01)
+    return mid + rad, mid - rad
+
+
+def cap_eigenvalues(P: NDArray[np.float64], max_cov: float) -> NDArray[np.float64]:
+    """Lower every eigenvalue of the symmetric 2 x 2 matrices P above ``max_cov`` to it.
+
+    Written in closed form, P - (top - max_cov) v v^T with v the top eigenvector, rather than
+    as V min(Lambda, max_cov) V^T from ``np.linalg.eigh``: the excited direction, whose
+    eigenvalue can be 1e-10 of the capped one, is then left untouched instead of being rebuilt
+    with an absolute error of eps * top, and the compiled tracker (aptrack.fastpf) does the
+    very same floating-point operations, so both engines identify bit for bit the same (a, b).
+    Matrices within the bound are returned unchanged; where both eigenvalues exceed the bound
+    the result is ``max_cov`` I.
+    """
+    p00, p01, p11 = P[..., 0, 0], P[..., 0, 1], P[..., 1, 1]
+    top, low = _sym2_eigenvalues(p00, p01, p11)
+    # Two expressions of the top eigenvector; the longer one is the better conditioned.
+    va0, va1 = p01, top - p00
+    vb0, vb1 = top - p11, p01
+    na = va0 * va0 + va1 * va1
+    nb = vb0 * vb0 + vb1 * vb1
+    use_a = na >= nb
+    v0 = np.where(use_a, va0, vb0)
+    v1 = np.where(use_a, va1, vb1)
+    n2 = np.where(use_a, na, nb)
+    over = top > max_cov
+    out = P.copy()
+    # Entries where the bound is not exceeded compute junk (0/0) that np.where discards.
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        d = (top - max_cov) / n2
+        out[..., 0, 0] = np.where(over, p00 - d * v0 * v0, p00)
+        out[..., 0, 1] = out[..., 1, 0] = np.where(over, p01 - d * v0 * v1, p01)
+        out[..., 1, 1] = np.where(over, p11 - d * v1 * v1, p11)
+    both = over & (low >= max_cov)
+    out[..., 0, 0] = np.where(both, max_cov, out[..., 0, 0])
+    out[..., 1, 1] = np.where(both, max_cov, out[..., 1, 1])
+    out[..., 0, 1] = out[..., 1, 0] = np.where(both, 0.0, out[..., 0, 1])
+    return out
 
 
 class ForgettingIV(ForgettingRLS):
@@ -450,8 +491,11 @@ class ForgettingIV(ForgettingRLS):
             P_new = (P - np.einsum("...i,...j->...ij", gain, lP)) / r
         valid &= np.all(np.isfinite(theta_new), axis=-1) & np.all(np.isfinite(P_new), axis=(-2, -1))
         if self.max_cov is not None:
-            sym = 0.5 * (P_new + np.swapaxes(P_new, -1, -2))
-            top = np.max(np.abs(np.linalg.eigvalsh(np.where(valid[..., None, None], sym, P))), -1)
+            sym = np.where(valid[..., None, None], P_new, P)
+            high, low = _sym2_eigenvalues(
+                sym[..., 0, 0], 0.5 * (sym[..., 0, 1] + sym[..., 1, 0]), sym[..., 1, 1]
+            )
+            top = np.maximum(np.abs(high), np.abs(low))
             scale = np.where(top > self.max_cov, self.max_cov / np.where(top > 0, top, 1.0), 1.0)
             P_new = P_new * scale[..., None, None]
         self._theta = np.where(valid[..., None], theta_new, theta)

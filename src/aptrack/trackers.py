@@ -31,7 +31,11 @@ arrives: where the terminal points. ``filtered`` is the posterior mean state (eq
 Identification (``identify_from``, ``estimator``): the regressor rows of eq. (5)-(6) are
 built from the last six samples of either the raw measurements (``"measurements"``, the paper's
 literal reading) or the filter's own posterior-mean angles (``"filtered"``). A row that would use
-a missing sample is skipped; before the first row (a, b) hold their prior ``rls_prior``. Rows are
+a missing sample is skipped; before the first row (a, b) hold their prior ``rls_prior``. A
+measurement farther than ``identify_gate`` predictive standard deviations from the filter's
+prediction (sqrt(prediction variance + meas_std^2)) is not fed to the identification (it is
+treated as missing there; the filter itself still weighs it): a validation gate, so that one
+gross outlier cannot throw (a, b) off for the forgetting factor's whole memory. Rows are
 divided by 8 h^3 (which leaves eq. (10)'s solution unchanged) so that the RLS works on
 x''' = a x'' + b in units of rad/s^3, well scaled at any h. ``estimator="ls"`` is the paper's
 weighted least squares (recursive, with forgetting); ``"iv"`` replaces it by instrumental
@@ -43,8 +47,14 @@ interval before it sets the transition, and b moved to its best value given that
 Random numbers: run i of a batched call (leading axes flattened in C order) uses the i-th child
 of ``np.random.SeedSequence(seed)``; a single-run call uses ``seed`` itself, so a batched call
 and a single-run call given that child return the same numbers. Within a run, four streams
-spawned from its seed draw the prior particles, the process noise, the resampling uniforms and
-the regularisation jitter.
+spawned from its seed draw the prior particles, the process noise (N normals at every step,
+step 0's unused), the resampling uniforms (at each resampling event: one for systematic
+resampling, N for the other schemes) and the regularisation jitter (N x 3 normals per event).
+
+Engines: ``rls_pf`` runs on ``"numba"`` (:mod:`aptrack.fastpf`, the compiled kernel: one loop
+per run, a few ns per particle-step) or ``"numpy"`` (the vectorised reference it is tested
+against: same streams, same draws, outputs equal to rounding); the Kalman trackers on
+``"numpy"`` (batched) or ``"filterpy"`` (the reference). ``"auto"`` picks the first of each.
 """
 
 from __future__ import annotations
@@ -61,6 +71,13 @@ from . import identify, model, particle
 METHODS = ("rls_pf", "kalman", "rls_kf")
 IDENTIFY_FROM = ("measurements", "filtered")
 LIKELIHOODS = ("gaussian", "student_t")
+#: Engines of each tracker, the default ("auto") first.
+ENGINES = {
+    "rls_pf": ("numba", "numpy"),
+    "kalman": ("numpy", "filterpy"),
+    "rls_kf": ("numpy", "filterpy"),
+}
+PF_ENGINES = ENGINES["rls_pf"]
 
 #: Defaults of every tracker parameter; config/config.yaml's ``trackers`` section holds the same
 #: values with their reasons (a test checks that they agree).
@@ -87,6 +104,7 @@ DEFAULTS: dict[str, Any] = {
     "regularisation": 1.0,
     "likelihood": "gaussian",
     "likelihood_df": 3.0,
+    "identify_gate": 10.0,
 }
 
 # Draws per run are made in blocks of this many steps: fewer Generator calls, bounded memory.
@@ -129,6 +147,9 @@ def _options(params: dict[str, Any]) -> dict[str, Any]:
         raise ValueError(f"likelihood must be one of {LIKELIHOODS}, got {opts['likelihood']!r}")
     if not (np.isfinite(opts["likelihood_df"]) and opts["likelihood_df"] > 0):
         raise ValueError(f"likelihood_df must be positive, got {opts['likelihood_df']!r}")
+    gate = opts["identify_gate"]
+    if gate is not None and not (np.isfinite(gate) and gate > 0):
+        raise ValueError(f"identify_gate must be positive or None, got {gate!r}")
     if opts["identify_from"] not in IDENTIFY_FROM:
         raise ValueError(
             f"identify_from must be one of {IDENTIFY_FROM}, got {opts['identify_from']!r}"
@@ -193,7 +214,7 @@ def transition(
 
 
 def track(
-    z: ArrayLike, h: float, method: str, *, seed: Any = 0, engine: str = "numpy", **params: Any
+    z: ArrayLike, h: float, method: str, *, seed: Any = 0, engine: str = "auto", **params: Any
 ) -> TrackResult:
     """Track one angle series (or a batch of them) with one of the trackers.
 
@@ -208,9 +229,11 @@ def track(
         The tracker (see the module docstring).
     seed : int, SeedSequence or Generator
         Root of the random streams (see the module docstring); Kalman trackers draw nothing.
-    engine : {"numpy", "filterpy"}
-        ``"filterpy"`` runs the Kalman trackers on filterpy's ``KalmanFilter``, one run at a
-        time (the reference the batched numpy filter is tested against).
+    engine : {"auto", "numba", "numpy", "filterpy"}
+        How the tracker is computed (:data:`ENGINES`): ``rls_pf`` on ``"numba"`` (the compiled
+        kernel, the default) or ``"numpy"`` (the reference); the Kalman trackers on ``"numpy"``
+        (batched, the default) or ``"filterpy"`` (filterpy's ``KalmanFilter``, one run at a
+        time: the reference).
     **params
         Tracker parameters, named as in config.yaml's ``trackers`` section; defaults in
         :data:`DEFAULTS`.
@@ -221,8 +244,12 @@ def track(
     """
     if method not in METHODS:
         raise ValueError(f"unknown tracker {method!r}; choose one of {METHODS}")
-    if engine not in ("numpy", "filterpy"):
-        raise ValueError(f"unknown engine {engine!r}")
+    if engine == "auto":
+        engine = ENGINES[method][0]
+    if engine not in ENGINES[method]:
+        raise ValueError(
+            f"engine {engine!r} does not run {method!r}; choose from {ENGINES[method]}"
+        )
     opts = _options(params)
     z = np.asarray(z, dtype=float)
     if z.ndim == 0 or z.shape[-1] < 1:
@@ -234,7 +261,8 @@ def track(
     lead, T = z.shape[:-1], z.shape[-1]
     z2 = z.reshape(-1, T)
     if method == "rls_pf":
-        out = _rls_pf(z2, h, seed, batched=z.ndim > 1, **opts)
+        pf = _rls_pf_numba if engine == "numba" else _rls_pf
+        out = pf(z2, h, seed, batched=z.ndim > 1, **opts)
     elif engine == "filterpy":
         out = _kalman_filterpy(z2, h, identify=method == "rls_kf", **opts)
     else:
@@ -337,13 +365,7 @@ def _rls_pf(
     N = int(opts["n_particles"])
     q = opts["process_noise"] if opts["pf_process_noise"] is None else opts["pf_process_noise"]
     sigma = float(opts["meas_std"])
-    seeds = _run_seeds(seed, S, batched)
-    streams = [[np.random.default_rng(s) for s in ss.spawn(4)] for ss in seeds]
-    mean0, cov0 = prior(z, opts["prior_std"])
-    chol = np.linalg.cholesky(cov0)
-    x = mean0[:, None, :] + np.einsum(
-        "sij,snj->sni", chol, np.stack([g[0].standard_normal((N, 3)) for g in streams])
-    )
+    streams, x = _pf_setup(z, seed, batched, opts)
     logw = np.full((S, N), -np.log(N))
     ident = _identifier(S, h, opts, identify_on=True)
     predicted = np.empty((S, T))
@@ -352,11 +374,12 @@ def _rls_pf(
     resamples = np.zeros(S, dtype=np.int64)
     block = max(1, min(T, _BLOCK_ELEMENTS // max(1, S * N)))
     noise_scale = np.sqrt(q / h)
+    # Systematic resampling needs one uniform; the others one per particle.
+    n_uniforms = 1 if opts["resampling"] == "systematic" else N
     for k in range(T):
         if k % block == 0:
             n = min(block, T - k)
             noise = np.stack([g[1].standard_normal((n, N)) for g in streams], axis=1)
-            uniforms = np.stack([g[2].random((n, N)) for g in streams], axis=1)
         a, b = ident.params()
         used[:, k, 0], used[:, k, 1] = a, b
         if k > 0:
@@ -366,6 +389,7 @@ def _rls_pf(
         # logw is normalised at every point of the loop: the weights are its exponential.
         w = np.exp(logw)
         predicted[:, k] = np.einsum("sn,sn->s", w, x[..., 0])
+        spread = np.einsum("sn,sn->s", w, (x[..., 0] - predicted[:, k, None]) ** 2)
         zk = z[:, k]
         seen = np.isfinite(zk)
         if seen.any():
@@ -380,23 +404,40 @@ def _rls_pf(
         # A batched BLAS product: several times faster than the equivalent einsum here.
         filtered[:, k] = (w[:, None, :] @ x)[:, 0]
         x_before, logw_before = x, logw
+        threshold = opts["resample_threshold"]
+        due = np.ones(S, dtype=bool) if threshold >= 1.0 else particle.ess(logw) < threshold * N
+        uniforms = np.zeros((S, N))
+        for s in np.flatnonzero(due):
+            uniforms[s, :n_uniforms] = streams[s][2].random(n_uniforms)
         x, logw, did = particle.resample_if_needed(
-            x, logw, uniforms[k % block], opts["resampling"], opts["resample_threshold"]
+            x, logw, uniforms, opts["resampling"], threshold
         )
         resamples += did
         if opts["regularisation"] > 0 and did.any():
             x = _regularise(
                 x_before, logw_before, x, did, opts["regularisation"], [g[3] for g in streams]
             )
-        fed = zk if opts["identify_from"] == "measurements" else filtered[:, k, 0]
+        if opts["identify_from"] == "measurements":
+            fed = _gate(zk, predicted[:, k], spread + sigma**2, opts["identify_gate"])
+        else:
+            fed = filtered[:, k, 0]
         ident.feed(fed)
     return TrackResult(predicted, filtered, used, {"resamples": resamples})
+
+
+def _gate(z: NDArray, prediction: NDArray, variance: NDArray, gate: float | None) -> NDArray:
+    """The measurements within ``gate`` predictive standard deviations; NaN elsewhere."""
+    if gate is None:
+        return z
+    with np.errstate(invalid="ignore", over="ignore"):
+        inside = np.abs(z - prediction) <= gate * np.sqrt(variance)
+    return np.where(inside, z, np.nan)
 
 
 def log_likelihood(
     residual: ArrayLike, sigma: float, kind: str = "gaussian", df: float = 3.0
 ) -> NDArray[np.float64]:
-    """log p(z | x) of the PF's weights, up to a constant, from the residual r = z - x_angle.
+    """The PF's log-likelihood log p(z | x), up to a constant, of the residual r = z - x_angle.
 
     ``"gaussian"``: -r^2 / (2 sigma^2), the sensor model. ``"student_t"``: the Student-t density
     with ``df`` degrees of freedom and scale sigma, -(df + 1)/2 log(1 + r^2 / (df sigma^2)): its
@@ -412,6 +453,80 @@ def log_likelihood(
         if kind == "student_t":
             return -0.5 * (df + 1.0) * np.log1p(d**2 / df)
     raise ValueError(f"likelihood must be one of {LIKELIHOODS}, got {kind!r}")
+
+
+def _pf_setup(z: NDArray[np.float64], seed: Any, batched: bool, opts: dict[str, Any]):
+    """The per-run streams and the prior particles, common to both engines."""
+    S = z.shape[0]
+    N = int(opts["n_particles"])
+    seeds = _run_seeds(seed, S, batched)
+    # SFC64: numpy's fastest bit generator (PractRand-clean), simple enough for the compiled
+    # kernel to run inline on the same state (aptrack.fastpf).
+    streams = [[np.random.Generator(np.random.SFC64(s)) for s in ss.spawn(4)] for ss in seeds]
+    mean0, cov0 = prior(z, opts["prior_std"])
+    chol = np.linalg.cholesky(cov0)
+    x = mean0[:, None, :] + np.einsum(
+        "sij,snj->sni", chol, np.stack([g[0].standard_normal((N, 3)) for g in streams])
+    )
+    return streams, x
+
+
+def _rls_pf_numba(
+    z: NDArray[np.float64], h: float, seed: Any, *, batched: bool, **opts: Any
+) -> TrackResult:
+    """rls_pf on the compiled kernel (aptrack.fastpf), one run at a time."""
+    from . import fastpf
+
+    S, T = z.shape
+    q = opts["process_noise"] if opts["pf_process_noise"] is None else opts["pf_process_noise"]
+    streams, x = _pf_setup(z, seed, batched, opts)
+    ident = _identifier(S, h, opts, identify_on=True)
+    prior_cov = rls_prior_cov(opts["rls_prior_std"], opts["meas_std"], h)
+    fixed = np.asarray(ident.theta[0] if not ident.active else (0.0, 0.0), dtype=float)
+    a_lo, a_hi = opts["a_bounds"] if opts["a_bounds"] is not None else (-np.inf, np.inf)
+    b_lo, b_hi = opts["b_bounds"] if opts["b_bounds"] is not None else (-np.inf, np.inf)
+    predicted = np.empty((S, T))
+    filtered = np.empty((S, T, 3))
+    used = np.empty((S, T, 2))
+    resamples = np.zeros(S, dtype=np.int64)
+    fallbacks = np.zeros(S, dtype=np.int64)
+    for s in range(S):
+        resamples[s], fallbacks[s] = fastpf.run(
+            np.ascontiguousarray(z[s]),
+            float(h),
+            np.ascontiguousarray(x[s]),
+            fastpf.sfc64_state(streams[s][1]),
+            fastpf.sfc64_state(streams[s][2]),
+            fastpf.sfc64_state(streams[s][3]),
+            float(np.sqrt(q / h)),
+            float(opts["meas_std"]),
+            fastpf.LIKELIHOOD_CODES[opts["likelihood"]],
+            float(opts["likelihood_df"]),
+            fastpf.SCHEME_CODES[opts["resampling"]],
+            float(opts["resample_threshold"]),
+            float(opts["regularisation"]),
+            bool(ident.active),
+            float(fixed[0]),
+            float(fixed[1]),
+            np.asarray(opts["rls_prior"], dtype=float),
+            np.ascontiguousarray(prior_cov, dtype=float),
+            float(opts["forgetting"]),
+            float(ident.rls.max_cov),
+            opts["estimator"] == "iv",
+            opts["identify_from"] == "filtered",
+            np.inf if opts["identify_gate"] is None else float(opts["identify_gate"]),
+            float(a_lo),
+            float(a_hi),
+            float(b_lo),
+            float(b_hi),
+            fastpf.PHI_COEFFICIENTS,
+            predicted[s],
+            filtered[s],
+            used[s],
+        )
+    return TrackResult(
+        predicted, filtered, used, {"resamples": resamples, "log_fallbacks": fallbacks}
+    )
 
 
 def _propagate(
@@ -495,8 +610,9 @@ def _kalman(z: NDArray[np.float64], h: float, *, identify: bool, **opts: Any) ->
         predicted[:, k] = m[:, 0]
         zk = z[:, k]
         seen = np.isfinite(zk)
+        innov_var = P[:, 0, 0] + R
+        fed = _gate(zk, m[:, 0], innov_var, opts["identify_gate"])
         if seen.any():
-            innov_var = P[:, 0, 0] + R
             K = P[:, :, 0] / innov_var[:, None]
             innov = np.where(seen, zk, 0.0) - m[:, 0]
             m_new = m + K * innov[:, None]
@@ -505,8 +621,7 @@ def _kalman(z: NDArray[np.float64], h: float, *, identify: bool, **opts: Any) ->
             m = np.where(seen[:, None], m_new, m)
             P = np.where(seen[:, None, None], P_new, P)
         filtered[:, k] = m
-        fed = zk if opts["identify_from"] == "measurements" else m[:, 0]
-        ident.feed(fed)
+        ident.feed(fed if opts["identify_from"] == "measurements" else m[:, 0])
     return TrackResult(predicted, filtered, used if identify else None)
 
 
@@ -524,6 +639,7 @@ def _kalman_filterpy(
     filtered = np.empty((S, T, 3))
     used = np.empty((S, T, 2))
     filters = []
+    innov_var = np.empty(S)
     for s in range(S):
         kf = KalmanFilter(dim_x=3, dim_z=1)
         kf.x = m0[s].reshape(3, 1)
@@ -539,8 +655,12 @@ def _kalman_filterpy(
             if k > 0:
                 kf.predict(u=np.array([[b[s]]]), B=g[s].reshape(3, 1), F=F[s], Q=Q[s])
             predicted[s, k] = kf.x[0, 0]
+            innov_var[s] = kf.P[0, 0] + kf.R[0, 0]
             kf.update(None if np.isnan(z[s, k]) else np.array([[z[s, k]]]))
             filtered[s, k] = kf.x[:, 0]
-        fed = z[:, k] if opts["identify_from"] == "measurements" else filtered[:, k, 0]
+        if opts["identify_from"] == "measurements":
+            fed = _gate(z[:, k], predicted[:, k], innov_var, opts["identify_gate"])
+        else:
+            fed = filtered[:, k, 0]
         ident.feed(fed)
     return TrackResult(predicted, filtered, used if identify else None)

@@ -1,0 +1,769 @@
+"""The paper's tracker, eq. (2), (5)-(13), compiled: ``rls_pf`` one run at a time in numba.
+
+The same algorithm as the numpy reference in :mod:`aptrack.trackers` (``engine="numpy"``), written
+as one loop per run so that a step costs a few nanoseconds per particle instead of the numpy
+path's ~150: numpy spends its time allocating and sweeping (runs, N) temporaries a dozen times per
+step, which a fused loop over particles avoids. No library does this (filterpy's, Stone Soup's and
+particles' filters are per-step numpy too), hence the hand-written kernel. Per step and run:
+
+- eq. (5)-(6): the regressor row from the last six feed samples, divided by 8 h^3;
+- eq. (9)-(10): the forgetting-factor RLS (or IV) update with the eigenvalue wind-up guard, and
+  the bounded (a, b) (:class:`aptrack.identify.ForgettingRLS`, ``trackers._Identifier``);
+- eq. (2): the zero-order-hold transition F(a), g(a) (:func:`aptrack.model.discretize`, the same
+  series/closed-form split) and the held jerk noise, one normal draw per particle;
+- eq. (11)-(12): the bootstrap weight update, kept as linear weights scaled by the largest
+  likelihood (one exp per particle instead of the reference's three), falling back to the log
+  domain when that would underflow; the all-zero recovery rule to uniform weights;
+- eq. (13): the predicted (before the update) and filtered (after) weighted means;
+- resampling at ESS < threshold N (the four schemes of :mod:`aptrack.particle`) and the
+  regularisation jitter of ``trackers._regularise``.
+
+Random numbers: the kernel draws the numbers the reference draws from its ``numpy.random.Generator``
+objects (SFC64 streams), in the same order, by running SFC64 and numpy's ziggurat inline on a copy
+of each stream's state; so for the same seed both engines see identical random numbers and their
+outputs agree to rounding (a test checks this). What differs is only the order of floating-point
+sums and the fused multiply-adds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
+from numba.np.random._constants import fi_double as _FI
+from numba.np.random._constants import ki_double as _KI
+from numba.np.random._constants import wi_double as _WI
+from numba.np.random._constants import ziggurat_nor_inv_r as _ZIG_INV_R
+from numba.np.random._constants import ziggurat_nor_r as _ZIG_R
+
+from . import model
+
+SCHEME_CODES = {"systematic": 0, "stratified": 1, "multinomial": 2, "residual": 3}
+LIKELIHOOD_CODES = {"gaussian": 0, "student_t": 1}
+
+#: Taylor coefficients of phi_1, phi_2, phi_3 (model's own), passed to the kernel as an argument
+#: so that numba's on-disk cache can never hold stale constants.
+PHI_COEFFICIENTS = np.stack([model._PHI_COEFFICIENTS[k] for k in (1, 2, 3)])
+SERIES_THRESHOLD = model._SERIES_THRESHOLD
+
+_BELOW_ONE = np.nextafter(1.0, 0.0)
+
+# Below this total the unshifted linear weights have lost precision to underflow.
+_TINY = 1e-280
+
+# Floating-point licences of the hot loops. "contract" lets LLVM fuse a * b + c into one FMA;
+# "reassoc" lets it reorder the particle sums so that they vectorise (the order is fixed for a
+# given machine, so results are still reproducible bit for bit there). Neither "nnan" nor "ninf":
+# the kernel relies on -inf (dead weights, absent bounds) and NaN (missing samples).
+_SUMS = {"contract", "reassoc"}
+_MAPS = {"contract"}
+
+
+@intrinsic
+def _int64_bits_as_float64(typingctx, bits):
+    """Reinterpret an int64 bit pattern as a float64 (a no-op bitcast, which vectorises)."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
+@intrinsic
+def _float64_bits_as_int64(typingctx, value):
+    """Reinterpret a float64 as its int64 bit pattern."""
+    sig = types.int64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return sig, codegen
+
+
+# 1.5 * 2^52: adding it rounds a double of magnitude < 2^51 to an integer, held in the low bits.
+_ROUND_MAGIC = 6755399441055744.0
+_LN2_HI = 0.6931471803691238  # ln 2 split so that k * _LN2_HI is exact for |k| < 2^20
+_LN2_LO = 1.9082149292705877e-10
+
+
+@njit(cache=True, fastmath=_MAPS, inline="always", error_model="numpy")
+def _exp_nonpositive(v: float) -> float:
+    """exp(v) for v <= 0, within 1 ulp of libm; 0 from -708 down (where exp < 3.3e-308).
+
+    Why by hand: the weight update needs one exp per particle-step, and libm's scalar exp
+    (about 5 ns here) would be half of the whole step; numba vectorises only this form (about
+    1 ns). Cody-Waite reduction v = k ln 2 + r, |r| <= ln 2 / 2, a degree-13 Taylor polynomial
+    for e^r (truncation below 2e-17), and 2^k built in the exponent bits. Exactness against
+    libm is not needed (weights are relative), but it is tested to 2 ulp.
+    """
+    c = max(v, -708.0)
+    shifted = c * 1.4426950408889634 + _ROUND_MAGIC
+    k = shifted - _ROUND_MAGIC
+    r = (c - k * _LN2_HI) - k * _LN2_LO
+    p = 1.0 / 6227020800.0
+    p = p * r + 1.0 / 479001600.0
+    p = p * r + 1.0 / 39916800.0
+    p = p * r + 1.0 / 3628800.0
+    p = p * r + 1.0 / 362880.0
+    p = p * r + 1.0 / 40320.0
+    p = p * r + 1.0 / 5040.0
+    p = p * r + 1.0 / 720.0
+    p = p * r + 1.0 / 120.0
+    p = p * r + 1.0 / 24.0
+    p = p * r + 1.0 / 6.0
+    p = p * r + 0.5
+    p = p * r + 1.0
+    p = p * r + 1.0
+    # The low bits of `shifted` hold k; (k + 1023) << 52 is the double 2^k for k >= -1022.
+    scale = _int64_bits_as_float64((_float64_bits_as_int64(shifted) + 1023) << 52)
+    return p * scale if v > -708.0 else 0.0
+
+
+@njit(cache=True, fastmath=_MAPS, error_model="numpy")
+def exp_nonpositive(v: np.ndarray) -> np.ndarray:
+    """Elementwise :func:`_exp_nonpositive` (for the tests)."""
+    out = np.empty_like(v)
+    for j in range(v.shape[0]):
+        out[j] = _exp_nonpositive(v[j])
+    return out
+
+
+@njit(cache=True, fastmath=_SUMS, error_model="numpy")
+def _propagate(
+    x: np.ndarray, e: np.ndarray, scale: float, tr: np.ndarray, b: float, w: np.ndarray
+) -> tuple[float, float]:
+    """Eq. (2) for every particle, x = F x + g (b + scale e).
+
+    Returns the sums of w x0 and w x0^2 (the predicted angle and its spread).
+    """
+    f01, f02, f12, f22 = tr[0], tr[1], tr[2], tr[3]
+    g0, g1, g2 = tr[4], tr[5], tr[6]
+    u0, u1, u2 = g0 * b, g1 * b, g2 * b
+    x0, x1, x2 = x[0], x[1], x[2]
+    acc = 0.0
+    acc2 = 0.0
+    for j in range(x0.shape[0]):
+        ej = e[j] * scale
+        a0 = x0[j] + f01 * x1[j] + f02 * x2[j] + u0 + g0 * ej
+        x1[j] = x1[j] + f12 * x2[j] + u1 + g1 * ej
+        x2[j] = f22 * x2[j] + u2 + g2 * ej
+        x0[j] = a0
+        acc += w[j] * a0
+        acc2 += w[j] * (a0 * a0)
+    return acc, acc2
+
+
+@njit(cache=True, fastmath=_SUMS, error_model="numpy")
+def _dot(w: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+    acc = 0.0
+    acc2 = 0.0
+    for j in range(w.shape[0]):
+        acc += w[j] * v[j]
+        acc2 += w[j] * (v[j] * v[j])
+    return acc, acc2
+
+
+@njit(cache=True, error_model="numpy")
+def _log_likelihood(
+    x0: np.ndarray, zk: float, sigma: float, kind: int, df: float, w: np.ndarray, ll: np.ndarray
+) -> float:
+    """trackers.log_likelihood into ll; returns its largest value over particles of weight > 0."""
+    peak = -np.inf
+    inv = 1.0 / sigma
+    if kind == 0:
+        for j in range(x0.shape[0]):
+            d = (zk - x0[j]) * inv
+            ll[j] = -0.5 * (d * d)
+    else:
+        for j in range(x0.shape[0]):
+            d = (zk - x0[j]) * inv
+            ll[j] = -0.5 * (df + 1.0) * math.log1p(d * d / df)
+    for j in range(x0.shape[0]):
+        if w[j] > 0.0 and ll[j] > peak:
+            peak = ll[j]
+    return peak
+
+
+@njit(cache=True, fastmath=_MAPS, error_model="numpy")
+def _reweight(w: np.ndarray, ll: np.ndarray, peak: float) -> None:
+    """Eq. (11): w <- w p(z|x) / p_max, the largest factor exactly 1."""
+    for j in range(w.shape[0]):
+        w[j] = w[j] * _exp_nonpositive(ll[j] - peak)
+
+
+@njit(cache=True, fastmath=_MAPS, error_model="numpy")
+def _reweight_gaussian(w: np.ndarray, x0: np.ndarray, zk: float, sigma: float) -> None:
+    """Eq. (11) with the Gaussian likelihood in one pass: w <- w exp(-d^2 / 2), unshifted.
+
+    Unlike the reference, the likelihood is not divided by its largest value first (that would
+    be a second pass with a max that does not vectorise); the caller detects the rare case where
+    this underflows (every particle beyond about 38 sigma) and redoes the update in logs.
+    """
+    inv = 1.0 / sigma
+    for j in range(w.shape[0]):
+        d = (zk - x0[j]) * inv
+        w[j] = w[j] * _exp_nonpositive(-0.5 * (d * d))
+
+
+@njit(cache=True, fastmath=_SUMS, error_model="numpy")
+def _moments(x: np.ndarray, w: np.ndarray) -> tuple[float, float, float, float, float]:
+    """Sums of w, w x (three components) and w^2 over particles."""
+    x0, x1, x2 = x[0], x[1], x[2]
+    t = 0.0
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    sq = 0.0
+    for j in range(w.shape[0]):
+        wj = w[j]
+        t += wj
+        s0 += wj * x0[j]
+        s1 += wj * x1[j]
+        s2 += wj * x2[j]
+        sq += wj * wj
+    return t, s0, s1, s2, sq
+
+
+@njit(cache=True, fastmath=_SUMS, error_model="numpy")
+def _scale(w: np.ndarray, c: float) -> None:
+    for j in range(w.shape[0]):
+        w[j] = w[j] * c
+
+
+@njit(cache=True, fastmath=_SUMS, error_model="numpy")
+def _weighted_cov(x: np.ndarray, w: np.ndarray, m: np.ndarray, cov: np.ndarray) -> None:
+    """particle.weighted_cov for normalised w about the mean m."""
+    x0, x1, x2 = x[0], x[1], x[2]
+    c00 = c01 = c02 = c11 = c12 = c22 = 0.0
+    for j in range(w.shape[0]):
+        d0 = x0[j] - m[0]
+        d1 = x1[j] - m[1]
+        d2 = x2[j] - m[2]
+        wj = w[j]
+        c00 += wj * d0 * d0
+        c01 += wj * d0 * d1
+        c02 += wj * d0 * d2
+        c11 += wj * d1 * d1
+        c12 += wj * d1 * d2
+        c22 += wj * d2 * d2
+    cov[0, 0] = c00
+    cov[0, 1] = cov[1, 0] = c01
+    cov[0, 2] = cov[2, 0] = c02
+    cov[1, 1] = c11
+    cov[1, 2] = cov[2, 1] = c12
+    cov[2, 2] = c22
+
+
+@njit(cache=True, fastmath=_MAPS, error_model="numpy")
+def _gather_jitter(
+    x: np.ndarray, xs: np.ndarray, idx: np.ndarray, e: np.ndarray, L: np.ndarray, c: float
+) -> None:
+    """The resampled copies x[idx], moved by the regularisation kernel c L e_j."""
+    for j in range(idx.shape[0]):
+        src = idx[j]
+        e0 = c * e[3 * j]
+        e1 = c * e[3 * j + 1]
+        e2 = c * e[3 * j + 2]
+        xs[0, j] = x[0, src] + L[0, 0] * e0
+        xs[1, j] = x[1, src] + (L[1, 0] * e0 + L[1, 1] * e1)
+        xs[2, j] = x[2, src] + ((L[2, 0] * e0 + L[2, 1] * e1) + L[2, 2] * e2)
+
+
+@njit(cache=True, error_model="numpy")
+def _phi(k: int, z: float, coef: np.ndarray) -> float:
+    """model._phi for one argument: the series below |z| = 2, the closed form above."""
+    if abs(z) < SERIES_THRESHOLD:
+        acc = 0.0
+        row = coef[k - 1]
+        for i in range(row.shape[0] - 1, -1, -1):
+            acc = acc * z + row[i]
+        return acc
+    em1 = math.expm1(z)
+    if k == 1:
+        return em1 / z
+    if k == 2:
+        return (em1 - z) / z**2
+    return (em1 - z - 0.5 * z**2) / z**3
+
+
+@njit(cache=True, error_model="numpy")
+def _transition(a: float, h: float, coef: np.ndarray, out: np.ndarray) -> None:
+    """F(a) and g(a) of eq. (2) over one step: out = (F01, F02, F12, F22, g0, g1, g2)."""
+    z = a * h
+    p1 = _phi(1, z, coef)
+    p2 = _phi(2, z, coef)
+    out[0] = h
+    out[1] = h**2 * p2
+    out[2] = h * p1
+    out[3] = math.exp(z)
+    out[4] = h**3 * _phi(3, z, coef)
+    out[5] = h**2 * p2
+    out[6] = h * p1
+
+
+@njit(cache=True, error_model="numpy")
+def _row(window: np.ndarray, h: float, off: int) -> tuple[float, float, float]:
+    """Eq. (5)-(6) from window[off:off + 6] (oldest first), as identify.regressor_row."""
+    x_km4 = window[off]
+    x_km3 = window[off + 1]
+    x_km2 = window[off + 2]
+    x_km1 = window[off + 3]
+    x_kp1 = window[off + 5]
+    phi = x_kp1 - 2.0 * x_km1 - 4.0 * x_km2 + 9.0 * x_km3 - 4.0 * x_km4
+    lam1 = 8.0 * h * (x_km1 - 2.0 * x_km2 + x_km3)
+    return phi, lam1, 8.0 * h**3
+
+
+@njit(cache=True, error_model="numpy")
+def _sym2_eigenvalues(p00: float, p01: float, p11: float) -> tuple[float, float]:
+    """identify._sym2_eigenvalues, the same operations."""
+    mid = 0.5 * (p00 + p11)
+    half = 0.5 * (p00 - p11)
+    rad = math.sqrt(half * half + p01 * p01)
+    return mid + rad, mid - rad
+
+
+@njit(cache=True, error_model="numpy")
+def _rls_update(
+    theta: np.ndarray, P: np.ndarray, phi: float, l1: float, l2: float, r: float, max_cov: float
+) -> None:
+    """ForgettingRLS.update for one run (eigenvalue guard; max_cov <= 0 means no guard)."""
+    if not (math.isfinite(phi) and math.isfinite(l1) and math.isfinite(l2)):
+        return
+    pl0 = P[0, 0] * l1 + P[0, 1] * l2
+    pl1 = P[1, 0] * l1 + P[1, 1] * l2
+    den = r + (l1 * pl0 + l2 * pl1)
+    g0 = pl0 / den
+    g1 = pl1 / den
+    innov = phi - (l1 * theta[0] + l2 * theta[1])
+    t0 = theta[0] + g0 * innov
+    t1 = theta[1] + g1 * innov
+    q00 = (P[0, 0] - g0 * pl0) / r
+    q01 = (P[0, 1] - g0 * pl1) / r
+    q10 = (P[1, 0] - g1 * pl0) / r
+    q11 = (P[1, 1] - g1 * pl1) / r
+    q01 = 0.5 * (q01 + q10)
+    if not (
+        math.isfinite(t0)
+        and math.isfinite(t1)
+        and math.isfinite(q00)
+        and math.isfinite(q01)
+        and math.isfinite(q11)
+    ):
+        return
+    if max_cov > 0.0:
+        # identify.cap_eigenvalues, the same operations in the same order.
+        top, low = _sym2_eigenvalues(q00, q01, q11)
+        if top > max_cov:
+            if low >= max_cov:
+                q00, q01, q11 = max_cov, 0.0, max_cov
+            else:
+                va0, va1 = q01, top - q00
+                vb0, vb1 = top - q11, q01
+                na = va0 * va0 + va1 * va1
+                nb = vb0 * vb0 + vb1 * vb1
+                if na >= nb:
+                    v0, v1, n2 = va0, va1, na
+                else:
+                    v0, v1, n2 = vb0, vb1, nb
+                d = (top - max_cov) / n2
+                q00, q01, q11 = q00 - d * v0 * v0, q01 - d * v0 * v1, q11 - d * v1 * v1
+    theta[0] = t0
+    theta[1] = t1
+    P[0, 0] = q00
+    P[0, 1] = q01
+    P[1, 0] = q01
+    P[1, 1] = q11
+
+
+@njit(cache=True, error_model="numpy")
+def _iv_update(
+    theta: np.ndarray,
+    P: np.ndarray,
+    phi: float,
+    l1: float,
+    l2: float,
+    z1: float,
+    z2: float,
+    r: float,
+    max_cov: float,
+) -> None:
+    """ForgettingIV.update for one run: the instrument (z1, z2), P unsymmetric."""
+    if not (
+        math.isfinite(phi)
+        and math.isfinite(l1)
+        and math.isfinite(l2)
+        and math.isfinite(z1)
+        and math.isfinite(z2)
+    ):
+        return
+    pz0 = P[0, 0] * z1 + P[0, 1] * z2
+    pz1 = P[1, 0] * z1 + P[1, 1] * z2
+    lp0 = l1 * P[0, 0] + l2 * P[1, 0]
+    lp1 = l1 * P[0, 1] + l2 * P[1, 1]
+    den = r + (l1 * pz0 + l2 * pz1)
+    g0 = pz0 / den
+    g1 = pz1 / den
+    innov = phi - (l1 * theta[0] + l2 * theta[1])
+    t0 = theta[0] + g0 * innov
+    t1 = theta[1] + g1 * innov
+    q00 = (P[0, 0] - g0 * lp0) / r
+    q01 = (P[0, 1] - g0 * lp1) / r
+    q10 = (P[1, 0] - g1 * lp0) / r
+    q11 = (P[1, 1] - g1 * lp1) / r
+    ok = True
+    for v in (t0, t1, q00, q01, q10, q11):
+        if not math.isfinite(v):
+            ok = False
+    if not ok:
+        return
+    if max_cov > 0.0:
+        high, low = _sym2_eigenvalues(q00, 0.5 * (q01 + q10), q11)
+        top = max(abs(high), abs(low))
+        if top > max_cov:
+            scale = max_cov / top
+            q00 *= scale
+            q01 *= scale
+            q10 *= scale
+            q11 *= scale
+    theta[0] = t0
+    theta[1] = t1
+    P[0, 0] = q00
+    P[0, 1] = q01
+    P[1, 0] = q10
+    P[1, 1] = q11
+
+
+@njit(cache=True, error_model="numpy")
+def _cholesky3(c: np.ndarray, L: np.ndarray) -> None:
+    """Lower Cholesky factor of a 3 x 3 positive definite matrix."""
+    for i in range(3):
+        for j in range(i + 1):
+            s = c[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                L[i, i] = math.sqrt(max(s, 0.0))
+            else:
+                L[i, j] = s / L[j, j] if L[j, j] > 0.0 else 0.0
+        for j in range(i + 1, 3):
+            L[i, j] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _search_right(cdf: np.ndarray, pos: float) -> int:
+    """First j with pos < cdf[j] (np.searchsorted side="right")."""
+    lo, hi = 0, cdf.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if pos < cdf[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return min(lo, cdf.shape[0] - 1)
+
+
+@njit(cache=True, error_model="numpy")
+def _cdf(w: np.ndarray, cdf: np.ndarray) -> None:
+    """particle._cdf: cumulative weights divided by their total, the last entry exactly 1."""
+    n = w.shape[0]
+    acc = 0.0
+    for j in range(n):
+        acc += w[j]
+        cdf[j] = acc
+    for j in range(n):
+        cdf[j] = cdf[j] / acc
+    cdf[n - 1] = 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _resample(scheme: int, w: np.ndarray, u: np.ndarray, cdf: np.ndarray, idx: np.ndarray) -> None:
+    """The schemes of aptrack.particle, for one run, given their uniforms u."""
+    n = w.shape[0]
+    if scheme == 3:  # residual: floor(N w) copies, multinomial on the normalised rest
+        slot = 0
+        for i in range(n):
+            c = math.floor(n * w[i])
+            for _ in range(c):
+                idx[slot] = i
+                slot += 1
+        if slot < n:
+            for i in range(n):
+                s = n * w[i]
+                cdf[i] = s - math.floor(s)
+            acc = 0.0
+            for i in range(n):
+                acc += cdf[i]
+                cdf[i] = acc
+            for i in range(n):
+                cdf[i] = cdf[i] / acc
+            cdf[n - 1] = 1.0
+            for t in range(n - slot):
+                idx[slot + t] = _search_right(cdf, min(u[t], _BELOW_ONE))
+        return
+    _cdf(w, cdf)
+    if scheme == 2:  # multinomial: the uniforms in the order given
+        for j in range(n):
+            idx[j] = _search_right(cdf, min(u[j], _BELOW_ONE))
+        return
+    # Systematic and stratified: sorted positions, one merge pass.
+    i = 0
+    for j in range(n):
+        uj = u[0] if scheme == 0 else u[j]
+        pos = min((uj + j) / n, _BELOW_ONE)
+        while i < n - 1 and not pos < cdf[i]:
+            i += 1
+        idx[j] = i
+
+
+# The PF's random streams are numpy Generators on the SFC64 bit generator (trackers._streams).
+# The kernel runs the same two algorithms inline on a copy of the 256-bit state: SFC64 itself
+# (numpy's sfc64.h) and numpy's ziggurat for standard normals (random_standard_normal in
+# numpy's distributions.c, as ported by numba, whose tables are used). Why not numba's own
+# Generator support: it calls the bit generator through a function pointer and keeps the state
+# in memory, 5 ns per normal here against 2.7 ns inline, and normals are half of a step's cost.
+# A test checks that both give numpy's numbers bit for bit.
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _sfc64(a: np.uint64, b: np.uint64, c: np.uint64, w: np.uint64):
+    tmp = a + b + w
+    w += np.uint64(1)
+    a = b ^ (b >> np.uint64(11))
+    b = c + (c << np.uint64(3))
+    c = ((c << np.uint64(24)) | (c >> np.uint64(40))) + tmp
+    return tmp, a, b, c, w
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _sfc64_double(a: np.uint64, b: np.uint64, c: np.uint64, w: np.uint64):
+    r, a, b, c, w = _sfc64(a, b, c, w)
+    return np.float64(np.int64(r >> np.uint64(11))) * (1.0 / 9007199254740992.0), a, b, c, w
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _sfc64_normal(a: np.uint64, b: np.uint64, c: np.uint64, w: np.uint64):
+    while True:
+        r, a, b, c, w = _sfc64(a, b, c, w)
+        idx = r & np.uint64(0xFF)
+        r >>= np.uint64(8)
+        sign = r & np.uint64(1)
+        rabs = (r >> np.uint64(1)) & np.uint64(0x000FFFFFFFFFFFFF)
+        x = np.float64(np.int64(rabs)) * _WI[idx]
+        if sign:
+            x = -x
+        if rabs < _KI[idx]:
+            return x, a, b, c, w
+        if idx == 0:
+            while True:
+                u1, a, b, c, w = _sfc64_double(a, b, c, w)
+                u2, a, b, c, w = _sfc64_double(a, b, c, w)
+                xx = -_ZIG_INV_R * np.log1p(-u1)
+                yy = -np.log1p(-u2)
+                if yy + yy > xx * xx:
+                    if (rabs >> np.uint64(8)) & np.uint64(1):
+                        return -(_ZIG_R + xx), a, b, c, w
+                    return _ZIG_R + xx, a, b, c, w
+        else:
+            u1, a, b, c, w = _sfc64_double(a, b, c, w)
+            if (_FI[idx - 1] - _FI[idx]) * u1 + _FI[idx] < np.exp(-0.5 * x * x):
+                return x, a, b, c, w
+
+
+@njit(cache=True, error_model="numpy")
+def normals(state: np.ndarray, out: np.ndarray, n: int) -> None:
+    """out[:n] = Generator(SFC64).standard_normal(n) for the SFC64 state (advanced in place)."""
+    a, b, c, w = state[0], state[1], state[2], state[3]
+    for j in range(n):
+        out[j], a, b, c, w = _sfc64_normal(a, b, c, w)
+    state[0], state[1], state[2], state[3] = a, b, c, w
+
+
+@njit(cache=True, error_model="numpy")
+def uniforms(state: np.ndarray, out: np.ndarray, n: int) -> None:
+    """out[:n] = Generator(SFC64).random(n) for the SFC64 state (advanced in place)."""
+    a, b, c, w = state[0], state[1], state[2], state[3]
+    for j in range(n):
+        out[j], a, b, c, w = _sfc64_double(a, b, c, w)
+    state[0], state[1], state[2], state[3] = a, b, c, w
+
+
+def sfc64_state(gen: np.random.Generator) -> np.ndarray:
+    """A copy of an SFC64 Generator's 256-bit state, for the kernel."""
+    state = gen.bit_generator.state
+    if state["bit_generator"] != "SFC64":
+        raise TypeError(f"the kernel runs SFC64 streams, got {state['bit_generator']}")
+    return np.array(state["state"]["state"], dtype=np.uint64)
+
+
+@njit(cache=True, error_model="numpy")
+def run(
+    z: np.ndarray,
+    h: float,
+    x: np.ndarray,
+    noise_state: np.ndarray,
+    uniform_state: np.ndarray,
+    jitter_state: np.ndarray,
+    noise_scale: float,
+    sigma: float,
+    likelihood: int,
+    df: float,
+    scheme: int,
+    threshold: float,
+    regularisation: float,
+    active: bool,
+    fixed_a: float,
+    fixed_b: float,
+    rls_prior: np.ndarray,
+    rls_p0: np.ndarray,
+    forgetting: float,
+    max_cov: float,
+    iv: bool,
+    feed_filtered: bool,
+    gate: float,
+    a_lo: float,
+    a_hi: float,
+    b_lo: float,
+    b_hi: float,
+    coef: np.ndarray,
+    predicted: np.ndarray,
+    filtered: np.ndarray,
+    used: np.ndarray,
+) -> tuple[int, int]:
+    """One run of ``rls_pf``.
+
+    Fills predicted (T,), filtered (T, 3) and used (T, 2); returns the number of resampling
+    events and of weight updates redone in logs (underflow).
+
+    ``x`` (N, 3) holds the prior particles (it is not modified); the three states are those of
+    the run's SFC64 streams (see :func:`sfc64_state`), advanced in place. Bounds that are absent
+    are passed as -inf / inf. Work arrays are allocated once per run; nothing grows with T.
+    """
+    T = z.shape[0]
+    N = x.shape[0]
+    # Structure of arrays, so that the particle loops vectorise.
+    xa = np.ascontiguousarray(x.T)
+    xs = np.empty_like(xa)
+    w = np.full(N, 1.0 / N)
+    w_prior = np.empty(N)
+    ll = np.empty(N)
+    e = np.empty(3 * N)
+    cdf = np.empty(N)
+    idx = np.empty(N, dtype=np.int64)
+    u = np.empty(N)
+    cov = np.empty((3, 3))
+    L = np.zeros((3, 3))
+    m = np.empty(3)
+    tr = np.empty(7)
+    theta = rls_prior.copy() if active else np.array([fixed_a, fixed_b])
+    P = rls_p0.copy()
+    window = np.full(12, np.nan)
+    scale = 1.0 / (8.0 * h**3)
+    n_uniforms = 1 if scheme == 0 else N
+    always = threshold >= 1.0
+    h_opt = (4.0 / (N * 5.0)) ** (1.0 / 7.0)
+    a_prev = np.nan
+    resamples = 0
+    fallbacks = 0
+    for k in range(T):
+        # (a, b) in use, bounded as _Identifier.params.
+        a = theta[0]
+        b = theta[1]
+        if active:
+            if a < a_lo or a > a_hi:
+                clipped = min(max(a, a_lo), a_hi)
+                b = b + P[0, 1] / P[0, 0] * (clipped - a)
+                a = clipped
+            b = min(max(b, b_lo), b_hi)
+        used[k, 0] = a
+        used[k, 1] = b
+        if a != a_prev:
+            _transition(a, h, coef, tr)
+            a_prev = a
+        # The reference draws the process noise in blocks from step 0 (that row unused).
+        normals(noise_state, e, N)
+        if k == 0:
+            pred, second = _dot(w, xa[0])
+        else:
+            pred, second = _propagate(xa, e, noise_scale, tr, b, w)
+        predicted[k] = pred
+        # Predictive variance of the measurement, for the identification's validation gate.
+        spread = max(second - pred * pred, 0.0) + sigma * sigma
+        zk = z[k]
+        seen = math.isfinite(zk)
+        if seen:
+            w_prior[:] = w
+            if likelihood == 0:
+                _reweight_gaussian(w, xa[0], zk, sigma)
+            else:
+                peak = _log_likelihood(xa[0], zk, sigma, likelihood, df, w, ll)
+                if peak > -np.inf:
+                    _reweight(w, ll, peak)
+                else:
+                    w[:] = 0.0  # the fallback below applies the recovery rule
+        total, s0, s1, s2, sq = _moments(xa, w)
+        if seen and not (total > _TINY and math.isfinite(total)):
+            # The linear weights underflowed (or came close) where log-weights would not: redo
+            # this update in logs, as particle.log_likelihood_update does, with its recovery
+            # rule (every likelihood zero: uniform weights).
+            fallbacks += 1
+            peak = _log_likelihood(xa[0], zk, sigma, likelihood, df, w_prior, ll)
+            top = -np.inf
+            for j in range(N):
+                ll[j] = math.log(w_prior[j]) + ll[j] if w_prior[j] > 0.0 else -np.inf
+                top = max(top, ll[j])
+            for j in range(N):
+                w[j] = math.exp(ll[j] - top) if top > -np.inf else 1.0 / N
+            total, s0, s1, s2, sq = _moments(xa, w)
+        inv = 1.0 / total
+        _scale(w, inv)
+        m[0] = s0 * inv
+        m[1] = s1 * inv
+        m[2] = s2 * inv
+        filtered[k, 0] = m[0]
+        filtered[k, 1] = m[1]
+        filtered[k, 2] = m[2]
+        # ESS = 1 / sum (w / total)^2.
+        if always or total * total / sq < threshold * N:
+            resamples += 1
+            c = 0.0
+            if regularisation > 0.0:
+                _weighted_cov(xa, w, m, cov)
+                floor = 1e-30 + 1e-12 * (cov[0, 0] + cov[1, 1] + cov[2, 2])
+                for p in range(3):
+                    cov[p, p] += floor
+                _cholesky3(cov, L)
+                c = regularisation * h_opt
+            uniforms(uniform_state, u, n_uniforms)
+            _resample(scheme, w, u, cdf, idx)
+            if regularisation > 0.0:
+                normals(jitter_state, e, 3 * N)
+            else:
+                e[:] = 0.0
+            _gather_jitter(xa, xs, idx, e, L, c)
+            xa, xs = xs, xa
+            w[:] = 1.0 / N
+        if active:
+            if feed_filtered:
+                fed = m[0]
+            elif abs(zk - pred) <= gate * math.sqrt(spread):
+                fed = zk
+            else:
+                fed = np.nan
+            for i in range(11):
+                window[i] = window[i + 1]
+            window[11] = fed
+            phi, l1, l2 = _row(window, h, 6)
+            if iv:
+                _, y1, y2 = _row(window, h, 0)
+                _iv_update(
+                    theta, P, phi * scale, l1 * scale, l2 * scale, y1 * scale, y2 * scale,
+                    forgetting, max_cov,
+                )
+            else:
+                _rls_update(theta, P, phi * scale, l1 * scale, l2 * scale, forgetting, max_cov)
+    return resamples, fallbacks

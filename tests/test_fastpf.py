@@ -1,0 +1,259 @@
+"""The compiled rls_pf (aptrack.fastpf) against the numpy reference (trackers, engine="numpy").
+
+The contract (trackers' module docstring): both engines draw the same random numbers in the same
+order, so for the same seed they return the same filter up to floating-point rounding (sums in a
+different order, fused multiply-adds). The tolerance below, 1e-6 of the sensor's sigma (2e-10
+rad), is above what rounding amplified over a few hundred steps gives (up to about 3e-11 rad
+seen) and far below any statistical effect; the resampling counts must agree exactly, and the
+identified (a, b) bit for bit (both engines run the same operations there).
+
+Over longer runs that agreement cannot last: the regularised PF amplifies a perturbation of its
+particles by roughly a factor 10 per second here (seen on a clean series: 1e-17 rad after 1 s,
+1e-13 after 6 s), and once a difference reaches a resampling boundary the two runs draw
+different offspring. So the sample-by-sample comparison is over 300 steps, and
+`test_engines_are_statistically_equivalent` compares long runs by their error statistics.
+"""
+
+from __future__ import annotations
+
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from aptrack import fastpf, identify, trackers
+
+H = 0.02
+SIGMA = 2e-4
+# Agreement between the engines, in units of the sensor sigma (see the module docstring).
+TOL = 1e-6
+
+
+def series(T: int, runs: int, seed: int) -> np.ndarray:
+    t = np.arange(T) * H
+    truth = 0.01 * np.sin(0.5 * t) + 0.002 * t
+    return truth + SIGMA * np.random.default_rng(seed).standard_normal((runs, T))
+
+
+# ------------------------------------------------------------------------------------------
+# The random streams: SFC64 and numpy's ziggurat, inline
+# ------------------------------------------------------------------------------------------
+
+
+def test_inline_sfc64_normals_are_numpys():
+    gen = np.random.Generator(np.random.SFC64(np.random.SeedSequence(5)))
+    state = fastpf.sfc64_state(gen)
+    # Enough draws to pass through the ziggurat's rare paths (tail and wedges) many times.
+    out = np.empty(300_000)
+    fastpf.normals(state, out, out.size)
+    np.testing.assert_array_equal(out, gen.standard_normal(out.size))
+    # The state advanced exactly as numpy's did.
+    np.testing.assert_array_equal(state, fastpf.sfc64_state(gen))
+    assert np.abs(out).max() > 4.0  # the tail path was taken
+
+
+def test_inline_sfc64_uniforms_are_numpys():
+    gen = np.random.Generator(np.random.SFC64(7))
+    state = fastpf.sfc64_state(gen)
+    out = np.empty(1000)
+    fastpf.uniforms(state, out, 1000)
+    np.testing.assert_array_equal(out, gen.random(1000))
+
+
+def test_kernel_refuses_other_bit_generators():
+    with pytest.raises(TypeError, match="SFC64"):
+        fastpf.sfc64_state(np.random.default_rng(0))
+
+
+def test_exp_within_two_ulp_of_libm():
+    v = -np.concatenate([np.linspace(0.0, 707.9, 200_001), np.random.default_rng(1).random(1000)])
+    got = fastpf.exp_nonpositive(v)
+    want = np.exp(v)
+    assert np.max(np.abs(got - want) / np.spacing(want)) <= 2.0
+    assert got[0] == 1.0
+    # From -708 down (exp < 3.3e-308, next to subnormal territory) the weight is 0, never NaN.
+    below = np.array([-708.0, -708.5, -1e6, -np.inf])
+    np.testing.assert_array_equal(fastpf.exp_nonpositive(below), 0.0)
+
+
+# ------------------------------------------------------------------------------------------
+# The wind-up guard's closed form, shared by both engines
+# ------------------------------------------------------------------------------------------
+
+
+def test_cap_eigenvalues_matches_eigh_and_keeps_the_excited_direction():
+    rng = np.random.default_rng(2)
+    A = rng.standard_normal((500, 2, 2))
+    P = A @ np.swapaxes(A, -1, -2) * rng.uniform(0.1, 10.0, (500, 1, 1))
+    cap = 2.0
+    got = identify.cap_eigenvalues(P, cap)
+    values, vectors = np.linalg.eigh(P)
+    want = np.einsum("...ik,...k,...jk->...ij", vectors, np.minimum(values, cap), vectors)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(P).max())
+    assert np.all(np.linalg.eigvalsh(got) <= cap * (1 + 1e-12))
+    within = values[:, -1] <= cap
+    np.testing.assert_array_equal(got[within], P[within])
+    # A badly conditioned P: the small eigenvalue survives to full relative precision.
+    small = identify.cap_eigenvalues(np.diag([1e6, 1e-9])[None], 1.0)[0]
+    assert small[1, 1] == 1e-9 and small[0, 0] == pytest.approx(1.0, rel=1e-9)
+
+
+# ------------------------------------------------------------------------------------------
+# Engine equivalence
+# ------------------------------------------------------------------------------------------
+
+CASES = {
+    "default": {},
+    "stratified": {"resampling": "stratified"},
+    "multinomial": {"resampling": "multinomial"},
+    "residual": {"resampling": "residual"},
+    "always_resample": {"resample_threshold": 1.0},
+    "iv": {"estimator": "iv"},
+    "filtered_feed": {"identify_from": "filtered"},
+    "fixed_params": {"fixed_params": (0.0, 0.0)},
+    "student_t": {"likelihood": "student_t", "likelihood_df": 3.0},
+    "b_bounds": {"b_bounds": (-1e-3, 1e-3)},
+    "wide_a_bounds": {"a_bounds": (-50.0, -1.0)},
+    "pf_process_noise": {"pf_process_noise": 1e-3},
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_engines_agree(case):
+    z = series(300, 3, 3)
+    z[1, 50:60] = np.nan
+    z[2, ::9] = np.nan
+    opts = {"n_particles": 500, **CASES[case]}
+    ref = trackers.track(z, H, "rls_pf", seed=7, engine="numpy", **opts)
+    fast = trackers.track(z, H, "rls_pf", seed=7, engine="numba", **opts)
+    np.testing.assert_array_equal(fast.info["resamples"], ref.info["resamples"])
+    if opts.get("identify_from") == "filtered":
+        # Fed the filters' own estimates, which agree to rounding, the identification does too.
+        np.testing.assert_allclose(fast.params, ref.params, rtol=1e-9, atol=1e-12)
+    else:
+        np.testing.assert_array_equal(fast.params, ref.params)
+    np.testing.assert_allclose(fast.predicted, ref.predicted, rtol=0, atol=TOL * SIGMA)
+    np.testing.assert_allclose(fast.filtered[..., 0], ref.filtered[..., 0], atol=TOL * SIGMA)
+    # The rate and acceleration are derivatives: TOL sigma per step and per step squared.
+    np.testing.assert_allclose(fast.filtered[..., 1], ref.filtered[..., 1], atol=TOL * SIGMA / H)
+    np.testing.assert_allclose(
+        fast.filtered[..., 2], ref.filtered[..., 2], atol=TOL * SIGMA / H**2
+    )
+
+
+@pytest.mark.parametrize("likelihood", trackers.LIKELIHOODS)
+def test_engines_agree_through_weight_collapse(likelihood):
+    """An outlier of 1 rad underflows every particle's likelihood (the kernel's log-domain
+    fallback), one of 1e200 overflows the residual (the recovery rule to uniform weights).
+
+    With the Gaussian likelihood the 1 rad outlier puts all the weight on the one particle
+    nearest to it (the exact Bayes update of a misspecified model), resampling leaves N copies of
+    one point, and the PF never recovers: a finding, reported, not hidden here. From such a
+    degenerate cloud rounding differences grow like any perturbation, so the engines are
+    compared up to the outlier only. The Student-t likelihood is not fooled, and there the
+    engines agree to the end.
+    """
+    t = np.arange(600) * H
+    truth = 0.01 * np.sin(0.5 * t) + 0.002 * t
+    z = truth + SIGMA * np.random.default_rng(4).standard_normal((2, t.size))
+    z[0, 100] = 1.0
+    z[1, 120] = 1e200
+    kw = {"n_particles": 300, "likelihood": likelihood}
+    ref = trackers.track(z, H, "rls_pf", seed=3, engine="numpy", **kw)
+    fast = trackers.track(z, H, "rls_pf", seed=3, engine="numba", **kw)
+    for res in (ref, fast):
+        assert np.all(np.isfinite(res.predicted)) and np.all(np.isfinite(res.filtered))
+    # The 1e200 outlier is coasted through by both likelihoods.
+    late = np.sqrt(np.mean((fast.filtered[1, 300:, 0] - truth[300:]) ** 2))
+    assert late < 3 * SIGMA, late
+    if likelihood == "gaussian":
+        assert fast.info["log_fallbacks"][0] >= 1
+        early = slice(0, 100)
+        np.testing.assert_allclose(
+            fast.predicted[:, early], ref.predicted[:, early], atol=TOL * SIGMA
+        )
+        lost = np.abs(fast.filtered[0, 300:, 0] - truth[300:]).min()
+        assert lost > 5 * SIGMA, lost  # the finding: never back within 5 sigma
+    else:
+        np.testing.assert_allclose(
+            fast.predicted[:, :300], ref.predicted[:, :300], rtol=0, atol=TOL * SIGMA
+        )
+        for res in (ref, fast):
+            late = np.sqrt(np.mean((res.filtered[:, 300:, 0] - truth[300:]) ** 2))
+            assert late < 3 * SIGMA, late
+
+
+def test_engines_are_statistically_equivalent():
+    """Long runs: the per-run RMSE of the two engines, paired on the same measurements and seeds.
+
+    Stated test: the mean paired difference lies within 3 standard errors of zero and the two
+    mean RMSEs within 5% of each other. For scale, measured on these data with the reference:
+    mean RMSE 0.491 sigma; 0.475 at half the regularisation bandwidth; about 7000 (divergence)
+    with no regularisation.
+    """
+    t = np.arange(2000) * H
+    truth = 0.01 * np.sin(0.5 * t) + 0.002 * t
+    z = truth + SIGMA * np.random.default_rng(12).standard_normal((24, t.size))
+    rmse = {}
+    for engine in trackers.PF_ENGINES:
+        res = trackers.track(z, H, "rls_pf", seed=5, engine=engine, n_particles=300)
+        rmse[engine] = np.sqrt(np.mean((res.filtered[:, 100:, 0] - truth[100:]) ** 2, axis=1))
+    diff = rmse["numba"] - rmse["numpy"]
+    se = diff.std(ddof=1) / np.sqrt(diff.size)
+    assert abs(diff.mean()) <= 3 * se + 1e-15, (diff.mean(), se)
+    assert abs(rmse["numba"].mean() / rmse["numpy"].mean() - 1) < 0.05
+
+
+@pytest.mark.parametrize("engine", trackers.PF_ENGINES)
+def test_batched_equals_single_runs_on_each_engine(engine):
+    z = series(150, 3, 5)
+    batched = trackers.track(z, H, "rls_pf", seed=11, engine=engine, n_particles=200)
+    for i, child in enumerate(np.random.SeedSequence(11).spawn(3)):
+        single = trackers.track(z[i], H, "rls_pf", seed=child, engine=engine, n_particles=200)
+        np.testing.assert_array_equal(single.predicted, batched.predicted[i])
+        np.testing.assert_array_equal(single.filtered, batched.filtered[i])
+
+
+def test_engine_choice_is_checked():
+    z = series(20, 1, 0)
+    with pytest.raises(ValueError, match="does not run 'kalman'"):
+        trackers.track(z, H, "kalman", engine="numba")
+    with pytest.raises(ValueError, match="does not run 'rls_pf'"):
+        trackers.track(z, H, "rls_pf", engine="filterpy")
+
+
+def test_student_t_likelihood_resists_outliers():
+    # 1% of samples displaced by 50 sigma: the Gaussian PF chases them, the Student-t PF does not.
+    rng = np.random.default_rng(8)
+    t = np.arange(3000) * H
+    truth = 0.01 * np.sin(0.5 * t)
+    z = truth + SIGMA * rng.standard_normal((4, t.size))
+    hit = rng.random(z.shape) < 0.01
+    z[hit] += 50 * SIGMA * rng.choice([-1.0, 1.0], hit.sum())
+    err = {}
+    for kind in ("gaussian", "student_t"):
+        res = trackers.track(z, H, "rls_pf", seed=1, likelihood=kind)
+        err[kind] = np.sqrt(np.mean((res.filtered[:, 100:, 0] - truth[100:]) ** 2))
+    assert err["student_t"] < 0.8 * err["gaussian"], err
+
+
+# ------------------------------------------------------------------------------------------
+# Memory: nothing per step is kept beyond the outputs
+# ------------------------------------------------------------------------------------------
+
+
+def test_memory_does_not_grow_with_T_beyond_the_outputs():
+    def extra_bytes(T: int) -> int:
+        z = series(T, 1, 9)
+        trackers.track(z[:, :10], H, "rls_pf", seed=0, n_particles=1000)  # compiled already
+        tracemalloc.start()
+        res = trackers.track(z, H, "rls_pf", seed=0, n_particles=1000)
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        outputs = res.predicted.nbytes + res.filtered.nbytes + res.params.nbytes
+        return peak - outputs
+
+    small, large = extra_bytes(1_000), extra_bytes(100_000)
+    # 100x the steps: the working set beyond the outputs (particles, streams, a copy of z)
+    # grows by less than a copy of the measurements would (8 bytes per step) plus 1 MB.
+    assert large - small < 8 * 100_000 + 1_000_000, (small, large)
