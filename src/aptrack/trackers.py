@@ -600,11 +600,20 @@ def _kalman(z: NDArray[np.float64], h: float, *, identify: bool, **opts: Any) ->
     if not ident.active:
         a, b = ident.params()
         fixed_model = transition(a, b, h, q, opts["process_noise_model"])
+    a_cached = None
     for k in range(T):
         a, b = ident.params()
         used[:, k, 0], used[:, k, 1] = a, b
         if k > 0:
-            F, u, _, Q = fixed_model or transition(a, b, h, q, opts["process_noise_model"])
+            if fixed_model:
+                F, u, _, Q = fixed_model
+            else:
+                # The identified a sits on its bound for long stretches: F, g and Q depend on a
+                # only, so they are rebuilt only when it moves (u = g b is model.discretize's).
+                if a_cached is None or not np.array_equal(a, a_cached):
+                    F, _, g, Q = transition(a, b, h, q, opts["process_noise_model"])
+                    a_cached = a.copy()
+                u = g * b[..., None]
             m = np.einsum("sij,sj->si", F, m) + u
             P = np.einsum("sij,sjk,slk->sil", F, P, F) + Q
         predicted[:, k] = m[:, 0]

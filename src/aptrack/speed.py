@@ -1,0 +1,77 @@
+"""What each tracker costs per step, and its real-time factor, measured on this machine.
+
+A fine-tracking loop must finish a step before the next frame: the real-time factor
+(processing time per second of data) of a tracker on one series at the config's sampling
+period, 1 / h steps per second, must be well below 1. The report measures it when it is built
+(it is a property of the machine, so it is never written under data/); ``make bench``
+(benchmarks/bench_trackers.py) measures the same and more, against filterpy's KalmanFilter.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from . import trackers
+
+
+def step_cost(
+    method: str,
+    params: Mapping[str, Any],
+    h: float,
+    *,
+    steps: int = 1000,
+    runs: int = 1,
+    repeats: int = 3,
+    seed: int = 0,
+) -> float:
+    """Median seconds per series-step of ``method`` on ``runs`` series of ``steps`` samples.
+
+    The series is a smooth angle with 0.2 mrad noise; the first call (compilation, or loading
+    the compiled kernel from its cache) is made before timing.
+    """
+    t = np.arange(steps) * h
+    truth = 0.3 + 0.05 * np.sin(0.3 * t) + 0.02 * np.sin(0.7 * t + 1.0)
+    z = truth + 2e-4 * np.random.default_rng(seed).standard_normal((runs, steps))
+    trackers.track(z[:, :20], h, method, seed=seed, **params)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        trackers.track(z, h, method, seed=seed, **params)
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)) / (steps * runs)
+
+
+def cost_table(
+    cfg: Mapping[str, Any], variants: list[str], *, steps: int = 1000, batch: int = 20
+) -> list[dict[str, Any]]:
+    """Per-step cost and real-time factor of each variant at the config's h and N.
+
+    Returns one row per variant: ``us_per_step`` on one series (the real-time loop),
+    ``realtime_factor`` = that time times 1 / h, ``us_per_run_step`` per series-step when
+    ``batch`` runs are filtered at once (the Monte Carlo path), and for particle filters
+    ``ns_per_particle_step``.
+    """
+    from .cli import tracker_params
+
+    h = float(cfg["scenario"]["h"])
+    rows = []
+    for variant in variants:
+        method, params = tracker_params(cfg, variant)
+        if params.get("process_noise") == "tuned":
+            params["process_noise"] = cfg["trackers"]["process_noise"]
+        single = step_cost(method, params, h, steps=steps)
+        batched = step_cost(method, params, h, steps=steps, runs=batch, repeats=1)
+        row = {
+            "variant": variant,
+            "us_per_step": single * 1e6,
+            "realtime_factor": single / h,
+            "us_per_run_step": batched * 1e6,
+        }
+        if method == "rls_pf":
+            row["ns_per_particle_step"] = batched / int(params["n_particles"]) * 1e9
+        rows.append(row)
+    return rows
