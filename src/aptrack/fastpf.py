@@ -189,24 +189,27 @@ def _log_likelihood(
 
 
 @njit(cache=True, fastmath=_MAPS, error_model="numpy")
-def _reweight(w: np.ndarray, ll: np.ndarray, peak: float) -> None:
-    """Eq. (11): w <- w p(z|x) / p_max, the largest factor exactly 1."""
+def _reweight(out: np.ndarray, w: np.ndarray, c: float, ll: np.ndarray, peak: float) -> None:
+    """Eq. (11): out = c w p(z|x) / p_max, the largest likelihood factor exactly 1."""
     for j in range(w.shape[0]):
-        w[j] = w[j] * _exp_nonpositive(ll[j] - peak)
+        out[j] = (c * w[j]) * _exp_nonpositive(ll[j] - peak)
 
 
 @njit(cache=True, fastmath=_MAPS, error_model="numpy")
-def _reweight_gaussian(w: np.ndarray, x0: np.ndarray, zk: float, sigma: float) -> None:
-    """Eq. (11) with the Gaussian likelihood in one pass: w <- w exp(-d^2 / 2), unshifted.
+def _reweight_gaussian(
+    out: np.ndarray, w: np.ndarray, c: float, x0: np.ndarray, zk: float, sigma: float
+) -> None:
+    """Eq. (11) with the Gaussian likelihood in one pass: out = c w exp(-d^2 / 2), unshifted.
 
     Unlike the reference, the likelihood is not divided by its largest value first (that would
     be a second pass with a max that does not vectorise); the caller detects the rare case where
-    this underflows (every particle beyond about 38 sigma) and redoes the update in logs.
+    this underflows (every particle beyond about 38 sigma) and redoes the update in logs. The
+    factor c = 1 / sum(w) normalises the previous weights on the way.
     """
     inv = 1.0 / sigma
     for j in range(w.shape[0]):
         d = (zk - x0[j]) * inv
-        w[j] = w[j] * _exp_nonpositive(-0.5 * (d * d))
+        out[j] = (c * w[j]) * _exp_nonpositive(-0.5 * (d * d))
 
 
 @njit(cache=True, fastmath=_SUMS, error_model="numpy")
@@ -226,12 +229,6 @@ def _moments(x: np.ndarray, w: np.ndarray) -> tuple[float, float, float, float, 
         s2 += wj * x2[j]
         sq += wj * wj
     return t, s0, s1, s2, sq
-
-
-@njit(cache=True, fastmath=_SUMS, error_model="numpy")
-def _scale(w: np.ndarray, c: float) -> None:
-    for j in range(w.shape[0]):
-        w[j] = w[j] * c
 
 
 @njit(cache=True, fastmath=_SUMS, error_model="numpy")
@@ -648,8 +645,11 @@ def run(
     # Structure of arrays, so that the particle loops vectorise.
     xa = np.ascontiguousarray(x.T)
     xs = np.empty_like(xa)
+    # Weights are kept unnormalised, with their sum: the normalisation is folded into the
+    # next update's product instead of costing a pass of its own.
     w = np.full(N, 1.0 / N)
-    w_prior = np.empty(N)
+    w_new = np.empty(N)
+    wsum = 1.0
     ll = np.empty(N)
     e = np.empty(3 * N)
     cdf = np.empty(N)
@@ -687,40 +687,42 @@ def run(
         # The reference draws the process noise in blocks from step 0 (that row unused).
         normals(noise_state, e, N)
         if k == 0:
-            pred, second = _dot(w, xa[0])
+            acc, acc2 = _dot(w, xa[0])
         else:
-            pred, second = _propagate(xa, e, noise_scale, tr, b, w)
+            acc, acc2 = _propagate(xa, e, noise_scale, tr, b, w)
+        pred = acc / wsum
         predicted[k] = pred
         # Predictive variance of the measurement, for the identification's validation gate.
-        spread = max(second - pred * pred, 0.0) + sigma * sigma
+        spread = max(acc2 / wsum - pred * pred, 0.0) + sigma * sigma
         zk = z[k]
-        seen = math.isfinite(zk)
-        if seen:
-            w_prior[:] = w
+        if math.isfinite(zk):
             if likelihood == 0:
-                _reweight_gaussian(w, xa[0], zk, sigma)
+                _reweight_gaussian(w_new, w, 1.0 / wsum, xa[0], zk, sigma)
             else:
                 peak = _log_likelihood(xa[0], zk, sigma, likelihood, df, w, ll)
                 if peak > -np.inf:
-                    _reweight(w, ll, peak)
+                    _reweight(w_new, w, 1.0 / wsum, ll, peak)
                 else:
-                    w[:] = 0.0  # the fallback below applies the recovery rule
-        total, s0, s1, s2, sq = _moments(xa, w)
-        if seen and not (total > _TINY and math.isfinite(total)):
-            # The linear weights underflowed (or came close) where log-weights would not: redo
-            # this update in logs, as particle.log_likelihood_update does, with its recovery
-            # rule (every likelihood zero: uniform weights).
-            fallbacks += 1
-            peak = _log_likelihood(xa[0], zk, sigma, likelihood, df, w_prior, ll)
-            top = -np.inf
-            for j in range(N):
-                ll[j] = math.log(w_prior[j]) + ll[j] if w_prior[j] > 0.0 else -np.inf
-                top = max(top, ll[j])
-            for j in range(N):
-                w[j] = math.exp(ll[j] - top) if top > -np.inf else 1.0 / N
+                    w_new[:] = 0.0  # the fallback below applies the recovery rule
+            total, s0, s1, s2, sq = _moments(xa, w_new)
+            if not (total > _TINY and math.isfinite(total)):
+                # The linear weights underflowed (or came close) where log-weights would not:
+                # redo this update in logs, as particle.log_likelihood_update does, with its
+                # recovery rule (every likelihood zero: uniform weights).
+                fallbacks += 1
+                _log_likelihood(xa[0], zk, sigma, likelihood, df, w, ll)
+                top = -np.inf
+                for j in range(N):
+                    ll[j] = math.log(w[j]) + ll[j] if w[j] > 0.0 else -np.inf
+                    top = max(top, ll[j])
+                for j in range(N):
+                    w_new[j] = math.exp(ll[j] - top) if top > -np.inf else 1.0 / N
+                total, s0, s1, s2, sq = _moments(xa, w_new)
+            w, w_new = w_new, w
+        else:
             total, s0, s1, s2, sq = _moments(xa, w)
+        wsum = total
         inv = 1.0 / total
-        _scale(w, inv)
         m[0] = s0 * inv
         m[1] = s1 * inv
         m[2] = s2 * inv
@@ -728,8 +730,10 @@ def run(
         filtered[k, 1] = m[1]
         filtered[k, 2] = m[2]
         # ESS = 1 / sum (w / total)^2.
-        if always or total * total / sq < threshold * N:
+        if always or total * (total / sq) < threshold * N:
             resamples += 1
+            for j in range(N):
+                w[j] = w[j] * inv  # the schemes take normalised weights
             c = 0.0
             if regularisation > 0.0:
                 _weighted_cov(xa, w, m, cov)
@@ -747,6 +751,7 @@ def run(
             _gather_jitter(xa, xs, idx, e, L, c)
             xa, xs = xs, xa
             w[:] = 1.0 / N
+            wsum = 1.0
         if active:
             if feed_filtered:
                 fed = m[0]
