@@ -1,5 +1,6 @@
-# aptrack: `make report` builds report/report.html, `make test` runs the checks, `make lab` opens
-# the report notebook in JupyterLab. Each creates the environment it needs first.
+# aptrack: `make report` builds report/report.html, `make test` runs the checks, `make bench`
+# measures the trackers' speed, `make lab` opens the report notebook in JupyterLab. Each
+# creates the environment it needs first.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -13,7 +14,7 @@ CORES ?= all
 RUN := PATH="$(BIN):$$PATH"
 PIP := --disable-pip-version-check --no-input --quiet
 
-.PHONY: report test lab venv clean
+.PHONY: report test bench lab venv clean
 
 report: $(STAMP)
 	$(RUN) snakemake --cores $(CORES) --config configfile=$(CONFIG)
@@ -22,6 +23,10 @@ test: $(STAMP)
 	$(RUN) pytest
 	$(RUN) ruff check .
 	$(RUN) snakemake --lint
+
+# Single-core speed figures, each beside a baseline measured in the same run (see the script).
+bench: $(STAMP)
+	$(RUN) python benchmarks/bench_trackers.py
 
 venv: $(STAMP)
 
