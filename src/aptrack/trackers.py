@@ -511,7 +511,7 @@ def _rls_pf_numba(
             np.asarray(opts["rls_prior"], dtype=float),
             np.ascontiguousarray(prior_cov, dtype=float),
             float(opts["forgetting"]),
-            float(ident.rls.max_cov),
+            -1.0 if ident.rls.max_cov is None else float(ident.rls.max_cov),  # -1: no guard
             opts["estimator"] == "iv",
             opts["identify_from"] == "filtered",
             np.inf if opts["identify_gate"] is None else float(opts["identify_gate"]),
