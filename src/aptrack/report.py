@@ -661,10 +661,14 @@ def fault_text(
         fastest = min(times, key=lambda t: float(times[t]["mean"]))
         slowest = max(times, key=lambda t: float(times[t]["mean"]))
         lost = [f"`{t}` in {k} of {n} runs" for t, (k, n) in failed.items() if k]
+        low, high = fmt(float(times[fastest]["mean"])), fmt(float(times[slowest]["mean"]))
+        spread = (
+            f"is {low} s for every tracker"
+            if low == high
+            else f"ranges from {low} s (`{fastest}`) to {high} s (`{slowest}`)"
+        )
         parts.append(
-            f"After the blackout of `{name}`, the mean re-acquisition time ranges from "
-            f"{fmt(float(times[fastest]['mean']))} s (`{fastest}`) to "
-            f"{fmt(float(times[slowest]['mean']))} s (`{slowest}`); "
+            f"After the blackout of `{name}`, the mean re-acquisition time {spread}; "
             + (
                 "every tracker re-acquired in every run."
                 if not lost
