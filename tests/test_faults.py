@@ -46,10 +46,6 @@ KALMAN_NO_GATE = (
     "gain K and decays only at the filter's own (slow) rate, still ~1e180 rad 600 steps later "
     "(identify_gate guards only the identification's feed)"
 )
-NUMBA_GUARD_OFF = (
-    "trackers._rls_pf_numba passes float(ident.rls.max_cov), which is None when the guard is "
-    "off (rls_windup_factor = inf): TypeError"
-)
 
 
 def smooth(T: int, runs: int, seed: int, h: float = H) -> tuple[np.ndarray, np.ndarray]:
@@ -348,17 +344,7 @@ def test_tracker_stays_bounded_without_excitation(method, engine):
     assert err.max() < 0.5 * SIGMA, err.max() / SIGMA
 
 
-@pytest.mark.parametrize(
-    ("method", "engine"),
-    [
-        pytest.param(
-            *p.values, id=p.id, marks=pytest.mark.xfail(strict=True, reason=NUMBA_GUARD_OFF)
-        )
-        if p.values == ("rls_pf", "numba")
-        else p
-        for p in IDENTIFYING
-    ],
-)
+@pytest.mark.parametrize(("method", "engine"), IDENTIFYING)
 def test_guard_switched_off_through_the_api(method, engine):
     """rls_windup_factor = inf switches the guard off (ForgettingRLS: max_cov None or inf)."""
     truth = constant_acceleration(3000)
