@@ -122,7 +122,8 @@ rule tune:
 
 rule track:
     input:
-        code("trackers.py", "model.py", "identify.py", "particle.py", "measure.py", "store.py"),
+        code("trackers.py", "fastpf.py", "model.py", "identify.py", "particle.py", "measure.py",
+             "store.py"),
         measurements="data/measurements.npz",
         tuning=lambda w: ["data/tuning.csv"] if tuned(w.variant) else [],
     output:
@@ -199,8 +200,8 @@ for _fault in FAULTS:
 
 rule sweep_track:
     input:
-        code("trackers.py", "model.py", "identify.py", "particle.py", "measure.py", "scenario.py",
-             "store.py"),
+        code("trackers.py", "fastpf.py", "model.py", "identify.py", "particle.py", "measure.py",
+             "scenario.py", "store.py"),
     output:
         "data/sweeps/tracks/{key}.npz",
     wildcard_constraints:

@@ -169,6 +169,9 @@ def test_positive_control_identifies_a_and_b(method, feed):
         rls_prior_std=(10.0, 10.0),
         process_noise=1e-12,
         prior_std=(sigma, 0.1, 1.0),
+        # Before (a, b) are learnt, a filter with q = 1e-12 is far off and far too sure of
+        # itself: its validation gate would starve the identification it waits for.
+        identify_gate=None,
     )
     z_ = a * h
     kappa = 1 + z_ / 8 + 7 * z_**2 / 24  # the stencil's factor on clean data (identify.py)
@@ -182,7 +185,15 @@ def test_raw_feed_is_biased_as_notes_predict():
     rng = np.random.default_rng(1)
     z = SIGMA * rng.standard_normal((4, 3000))
     res = trackers.track(
-        z, H, "rls_kf", a_bounds=(-100.0, 49.0), rls_prior_std=(1e3, 1e3), forgetting=0.999
+        z,
+        H,
+        "rls_kf",
+        a_bounds=(-100.0, 49.0),
+        rls_prior_std=(1e3, 1e3),
+        forgetting=0.999,
+        # The regression alone is under test: with a -> 15.6 1/s the filter's predictions run
+        # away from the data, and the gate would stop feeding it.
+        identify_gate=None,
     )
     assert np.median(res.params[:, 1000:, 0]) == pytest.approx(5 / (16 * H), rel=0.1)
 
