@@ -32,17 +32,16 @@ from conftest import CONFIG, REPO, tiny_config
 pytestmark = pytest.mark.slow
 BIN = Path(sys.executable).parent
 PIPELINE = ("Snakefile", "config", "notebooks", "src", "data/paper", "envs")
-# The tracks the kill aims at: the particle filters, the slowest track jobs.
-PF_VARIANTS = ("rls_pf", "rls_pf_fixed")
+# The track job the kill aims at, made slow in the config below.
+SLOW_VARIANT = "rls_pf_fixed"
 TIMEOUT = 900
 
 
 def resilience_config() -> dict:
-    """The tiny config with track jobs of a few seconds: 16 runs of 30 000 particles (the sweeps
-    and fault scenarios keep their 2 runs, so they stay short)."""
+    """The tiny config with one track job of a few seconds: the PF with identification off (a
+    variant no sweep or fault scenario runs) on 200 000 particles."""
     cfg = tiny_config(yaml.safe_load(CONFIG.read_text()))
-    cfg["monte_carlo"]["runs"] = 16
-    cfg["trackers"]["n_particles"] = 30_000
+    cfg["variants"][SLOW_VARIANT] = {**cfg["variants"][SLOW_VARIANT], "n_particles": 200_000}
     return cfg
 
 
@@ -207,27 +206,24 @@ def reference(pipelines) -> Path:
 
 @pytest.fixture(scope="module")
 def killed(pipelines, reference) -> SimpleNamespace:
-    """A run killed (SIGKILL to its whole process group) inside a particle-filter track job,
-    then resumed."""
+    """A run killed (SIGKILL to its whole process group) inside its slow track job, then
+    resumed."""
     work = pipelines.workdir("killed")
     proc = pipelines.start(work)
-    logs = [work / "logs" / "track" / f"{v}.log" for v in PF_VARIANTS]
+    log = work / "logs" / "track" / f"{SLOW_VARIANT}.log"
+    output = work / "data" / "tracks" / f"{SLOW_VARIANT}.npz"
 
     def running():
         # A job's log is created when it starts, its output (atomically) when it ends.
-        return [
-            p.stem
-            for p in logs
-            if p.exists() and not (work / "data" / "tracks" / f"{p.stem}.npz").exists()
-        ]
+        return log.exists() and not output.exists()
 
     deadline = time.monotonic() + TIMEOUT
     while not running():
         if proc.poll() is not None or time.monotonic() > deadline:
             proc.kill()
-            pytest.fail("no particle-filter track job was seen running")
+            pytest.fail(f"the {SLOW_VARIANT} track job was never seen running")
         time.sleep(0.02)
-    time.sleep(1.5)  # past the job's imports (~1 s), inside its filter (~4 s)
+    time.sleep(1.5)  # past the job's imports (~1 s), inside its filter (~3-5 s)
     at_kill = running()
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait(timeout=60)
@@ -277,7 +273,7 @@ def parallel(tmp_path_factory, pipelines) -> list[tuple[Path, subprocess.Complet
 
 
 def test_kill_lands_inside_a_track_job(killed):
-    assert killed.at_kill, "the track jobs ended before the kill: make them longer"
+    assert killed.at_kill, "the track job ended before the kill: make it longer"
     # The process group takes every job with it: nothing keeps writing after the kill.
     assert killed.survivors == []
 
@@ -315,6 +311,33 @@ def test_resumed_report_matches_up_to_ids_and_timings(killed, reference):
     html_ref, nb_ref = normalised_report(reference)
     assert html == html_ref
     assert nb == nb_ref
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="cli.atomic_path writes to .<name>.<random><suffix> beside the output and renames it; "
+    "a SIGKILL between its mkstemp and the rename (the whole of measure's computation, or any "
+    "write) leaves that file, empty or partial, for good: no run, nor Snakemake (it is no "
+    "output), nor `make clean` removes it",
+)
+def test_next_run_removes_a_killed_writers_temporary_file(tmp_path):
+    # What `python -m aptrack measure` leaves when killed 0.34-0.36 s into a default-config run
+    # (measured: an empty, then a 144 kB part of the 9.7 MB archive), here for the scenario.
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / ".scenario.csv.k1lled00.csv").write_text("t,azimuth\n0.0,")
+    env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
+    args = ["-m", "aptrack", "scenario", "--config", str(CONFIG), "--out", "data/scenario.csv"]
+    res = subprocess.run(
+        [sys.executable, *args],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+    )
+    assert res.returncode == 0, res.stderr
+    assert damaged_files(tmp_path) == []
 
 
 @pytest.mark.xfail(
