@@ -357,7 +357,7 @@ rule fig3:
 
 rule report:
     input:
-        code("report.py", "scenario.py", "evaluate.py", "plots.py"),
+        code("report.py", "scenario.py", "evaluate.py", "plots.py", "speed.py"),
         notebook=str(BASE / "notebooks" / "report.py"),
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         scenario="data/scenario.csv",

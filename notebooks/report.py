@@ -24,7 +24,7 @@
 import numpy as np
 from IPython.display import Image, Markdown, display
 
-from aptrack import config, evaluate, plots, report, scenario, store
+from aptrack import config, evaluate, plots, report, scenario, speed, store
 
 CONFIG_PATH = report.config_path()
 cfg = config.load(CONFIG_PATH)
@@ -290,6 +290,26 @@ bands = evaluate.identified_bands(tracks["rls_pf"]["params"].astype(float))
 fig = plots.fig_identification(t, bands, scn.segment_starts, cfg["trackers"]["a_bounds"])
 display(Image(data=plots.png_bytes(fig, dpi=cfg["figures"]["dpi"])))
 display(Markdown(report.eiv_text(eiv)))
+
+# %% [markdown]
+# ## Cost per step
+# Measured while this report was built, on this machine (`aptrack.speed`; `make bench` gives the
+# fuller picture against filterpy's Kalman filter). The real-time factor is the processing time
+# per second of data on one series at the config's sampling period: a tracker keeps up with
+# its sensor when it is below 1. Batched is the Monte Carlo path (several runs at once).
+
+# %%
+costs = speed.cost_table(cfg, list(cfg["variants"]))
+display(
+    report.table(
+        report.cost_rows(costs),
+        ["tracker", "us per step", "real-time factor", "us per run-step, batched",
+         "ns per particle-step"],
+        caption=f"One series of 1000 steps at h = {h:g} s, N = {cfg['trackers']['n_particles']} "
+        "particles; batched: 20 runs at once",
+    )
+)
+display(Markdown(report.cost_text(costs, h)))
 
 # %% [markdown]
 # ## What was hard

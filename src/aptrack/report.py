@@ -677,3 +677,49 @@ def fault_text(
             )
         )
     return " ".join(parts)
+
+
+def cost_rows(costs: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
+    """The cost table of :func:`aptrack.speed.cost_table`, formatted."""
+    rows = []
+    for c in costs:
+        ns = c.get("ns_per_particle_step")
+        batched = c.get("us_per_run_step")
+        rows.append(
+            {
+                "tracker": c["variant"],
+                "us per step": f"{c['us_per_step']:.1f}",
+                "real-time factor": f"{c['realtime_factor']:.1e}",
+                "us per run-step, batched": "" if batched is None else f"{batched:.2f}",
+                "ns per particle-step": "" if ns is None else f"{ns:.1f}",
+            }
+        )
+    return rows
+
+
+def cost_text(costs: Sequence[Mapping[str, Any]], h: float) -> str:
+    """What the costs mean for a real-time loop, from the measured figures."""
+    by = {c["variant"]: c for c in costs}
+    pf, kf = by.get("rls_pf"), by.get("kalman")
+    ref = by.get("rls_pf (numpy reference)")
+    if pf is None:
+        return ""
+    rate = 1e6 / pf["us_per_step"]
+    parts = [
+        f"The paper's tracker costs {pf['us_per_step']:.1f} us per step on one series, "
+        f"identification included: {1e3 * pf['realtime_factor']:.2f} ms per second "
+        f"of data at {1 / h:g} Hz (real-time factor {pf['realtime_factor']:.1e}), so one "
+        f"core could run its loop at up to {rate / 1e3:.0f} kHz."
+    ]
+    if kf is not None:
+        parts.append(
+            f"The batched numpy Kalman filter, run on one series, costs "
+            f"{kf['us_per_step']:.1f} us per step (it is written for many runs at once: "
+            f"{kf['us_per_run_step']:.2f} us per run-step batched)."
+        )
+    if ref is not None:
+        parts.append(
+            f"The numpy reference of the same PF costs {ref['us_per_step']:.0f} us per step, "
+            f"{ref['us_per_step'] / pf['us_per_step']:.0f} times the compiled kernel."
+        )
+    return " ".join(parts)

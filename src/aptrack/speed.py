@@ -27,6 +27,7 @@ def step_cost(
     runs: int = 1,
     repeats: int = 3,
     seed: int = 0,
+    engine: str = "auto",
 ) -> float:
     """Median seconds per series-step of ``method`` on ``runs`` series of ``steps`` samples.
 
@@ -36,11 +37,11 @@ def step_cost(
     t = np.arange(steps) * h
     truth = 0.3 + 0.05 * np.sin(0.3 * t) + 0.02 * np.sin(0.7 * t + 1.0)
     z = truth + 2e-4 * np.random.default_rng(seed).standard_normal((runs, steps))
-    trackers.track(z[:, :20], h, method, seed=seed, **params)
+    trackers.track(z[:, :20], h, method, seed=seed, engine=engine, **params)
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        trackers.track(z, h, method, seed=seed, **params)
+        trackers.track(z, h, method, seed=seed, engine=engine, **params)
         times.append(time.perf_counter() - t0)
     return float(np.median(times)) / (steps * runs)
 
@@ -53,7 +54,8 @@ def cost_table(
     Returns one row per variant: ``us_per_step`` on one series (the real-time loop),
     ``realtime_factor`` = that time times 1 / h, ``us_per_run_step`` per series-step when
     ``batch`` runs are filtered at once (the Monte Carlo path), and for particle filters
-    ``ns_per_particle_step``.
+    ``ns_per_particle_step``. A last row times ``rls_pf`` on the numpy reference engine (one
+    series only), for scale.
     """
     from .cli import tracker_params
 
@@ -74,4 +76,10 @@ def cost_table(
         if method == "rls_pf":
             row["ns_per_particle_step"] = batched / int(params["n_particles"]) * 1e9
         rows.append(row)
+    _, params = tracker_params(cfg, "rls_pf")
+    single = step_cost("rls_pf", params, h, steps=steps // 4, repeats=1, engine="numpy")
+    rows.append(
+        {"variant": "rls_pf (numpy reference)", "us_per_step": single * 1e6,
+         "realtime_factor": single / h}
+    )
     return rows
