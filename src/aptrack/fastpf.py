@@ -502,18 +502,25 @@ def _resample(scheme: int, w: np.ndarray, u: np.ndarray, cdf: np.ndarray, idx: n
             for t in range(n - slot):
                 idx[slot + t] = _search_right(cdf, min(u[t], _BELOW_ONE))
         return
-    _cdf(w, cdf)
     if scheme == 2:  # multinomial: the uniforms in the order given
+        _cdf(w, cdf)
         for j in range(n):
             idx[j] = _search_right(cdf, min(u[j], _BELOW_ONE))
         return
-    # Systematic and stratified: sorted positions, one merge pass.
+    # Systematic and stratified: sorted positions merged with the cumulative weights, summed on
+    # the way (no cdf array). The last particle of positive weight takes whatever rounding
+    # leaves above the sum, as the reference's cdf ending at exactly 1 does.
+    last = n - 1
+    while last > 0 and not w[last] > 0.0:
+        last -= 1
     i = 0
+    acc = w[0]
     for j in range(n):
         uj = u[0] if scheme == 0 else u[j]
         pos = min((uj + j) / n, _BELOW_ONE)
-        while i < n - 1 and not pos < cdf[i]:
+        while i < last and not pos < acc:
             i += 1
+            acc += w[i]
         idx[j] = i
 
 
@@ -542,10 +549,17 @@ def _sfc64_double(a: np.uint64, b: np.uint64, c: np.uint64, w: np.uint64):
     return np.float64(np.int64(r >> np.uint64(11))) * (1.0 / 9007199254740992.0), a, b, c, w
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _sfc64_normal(a: np.uint64, b: np.uint64, c: np.uint64, w: np.uint64):
+@njit(cache=True, inline="never", error_model="numpy")
+def _ziggurat_rest(r: np.uint64, a: np.uint64, b: np.uint64, c: np.uint64, w: np.uint64):
+    """Numpy's random_standard_normal from the point where the draw r left the fast path.
+
+    Kept out of line (1% of draws), so that the fast path in `normals` stays a tight loop.
+    """
+    first = True
     while True:
-        r, a, b, c, w = _sfc64(a, b, c, w)
+        if not first:
+            r, a, b, c, w = _sfc64(a, b, c, w)
+        first = False
         idx = r & np.uint64(0xFF)
         r >>= np.uint64(8)
         sign = r & np.uint64(1)
@@ -571,12 +585,26 @@ def _sfc64_normal(a: np.uint64, b: np.uint64, c: np.uint64, w: np.uint64):
                 return x, a, b, c, w
 
 
+# The ziggurat's rectangle test in signed integers (the values are below 2^52).
+_KI_SIGNED = _KI.astype(np.int64)
+
+
 @njit(cache=True, error_model="numpy")
 def normals(state: np.ndarray, out: np.ndarray, n: int) -> None:
     """out[:n] = Generator(SFC64).standard_normal(n) for the SFC64 state (advanced in place)."""
     a, b, c, w = state[0], state[1], state[2], state[3]
     for j in range(n):
-        out[j], a, b, c, w = _sfc64_normal(a, b, c, w)
+        r, a, b, c, w = _sfc64(a, b, c, w)
+        # The ziggurat's fast path: 8 bits pick the rectangle, 1 the sign, 52 the abscissa.
+        idx = np.int64(r & np.uint64(0xFF))
+        rabs = np.int64((r >> np.uint64(9)) & np.uint64(0x000FFFFFFFFFFFFF))
+        x = np.float64(rabs) * _WI[idx]
+        if (r >> np.uint64(8)) & np.uint64(1):
+            x = -x
+        if rabs < _KI_SIGNED[idx]:
+            out[j] = x
+        else:
+            out[j], a, b, c, w = _ziggurat_rest(r, a, b, c, w)
     state[0], state[1], state[2], state[3] = a, b, c, w
 
 
