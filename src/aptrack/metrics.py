@@ -61,7 +61,7 @@ from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
-import scipy.stats
+import scipy.special
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
@@ -395,7 +395,9 @@ def mean_ci(
         nan = np.full_like(mean, np.nan)
         return _unwrap(mean), _unwrap(nan), _unwrap(nan.copy())
     if method == "t":
-        half = scipy.stats.t.ppf((1 + level) / 2, n - 1) * np.std(x, axis=0, ddof=1) / np.sqrt(n)
+        # scipy.stats.t.ppf is this very function; scipy.stats alone takes 0.6 s to import.
+        quantile = scipy.special.stdtrit(n - 1, (1 + level) / 2)
+        half = quantile * np.std(x, axis=0, ddof=1) / np.sqrt(n)
         lo, hi = mean - half, mean + half
     elif method == "bootstrap":
         reps = np.mean(x[_boot_indices(n, n_boot, seed)], axis=1)  # (n_boot, ...)

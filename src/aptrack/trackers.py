@@ -615,7 +615,8 @@ def _kalman(z: NDArray[np.float64], h: float, *, identify: bool, **opts: Any) ->
                     a_cached = a.copy()
                 u = g * b[..., None]
             m = np.einsum("sij,sj->si", F, m) + u
-            P = np.einsum("sij,sjk,slk->sil", F, P, F) + Q
+            # Stacked matmul: half the time of the equivalent three-operand einsum here.
+            P = F @ P @ np.swapaxes(F, -1, -2) + Q
         predicted[:, k] = m[:, 0]
         zk = z[:, k]
         seen = np.isfinite(zk)
@@ -626,7 +627,7 @@ def _kalman(z: NDArray[np.float64], h: float, *, identify: bool, **opts: Any) ->
             innov = np.where(seen, zk, 0.0) - m[:, 0]
             m_new = m + K * innov[:, None]
             IKH = eye - K[:, :, None] * eye[0][None, None, :]
-            P_new = np.einsum("sij,sjk,slk->sil", IKH, P, IKH) + R * K[:, :, None] * K[:, None, :]
+            P_new = IKH @ P @ np.swapaxes(IKH, -1, -2) + R * K[:, :, None] * K[:, None, :]
             m = np.where(seen[:, None], m_new, m)
             P = np.where(seen[:, None, None], P_new, P)
         filtered[:, k] = m
