@@ -111,7 +111,8 @@ CASES = {
     "iv": {"estimator": "iv"},
     "filtered_feed": {"identify_from": "filtered"},
     "fixed_params": {"fixed_params": (0.0, 0.0)},
-    "student_t": {"likelihood": "student_t", "likelihood_df": 3.0},
+    "student_t": {"likelihood": "student_t", "likelihood_df": 3.0},  # odd df: the power form
+    "student_t_df4": {"likelihood": "student_t", "likelihood_df": 4.0},  # log1p and exp
     "b_bounds": {"b_bounds": (-1e-3, 1e-3)},
     "wide_a_bounds": {"a_bounds": (-50.0, -1.0)},
     "pf_process_noise": {"pf_process_noise": 1e-3},

@@ -196,6 +196,55 @@ def _reweight(out: np.ndarray, w: np.ndarray, c: float, ll: np.ndarray, peak: fl
 
 
 @njit(cache=True, fastmath=_MAPS, error_model="numpy")
+def _reweight_student_odd(
+    out: np.ndarray, w: np.ndarray, c: float, x0: np.ndarray, zk: float, sigma: float, df: float
+) -> None:
+    """Eq. (11) with the Student-t likelihood for odd df: out = c w (1 + d^2 / df)^(-(df+1)/2).
+
+    For odd df the exponent (df + 1) / 2 is a whole number, so the factor is a power of
+    1 / (1 + d^2 / df): a division and a few products, which vectorise, instead of a log1p and an
+    exp per particle. Its largest value is 1 (at d = 0), and it underflows only beyond
+    d ~ 1e77, where the caller's fallback takes over.
+    """
+    inv = 1.0 / sigma
+    power = round(0.5 * (df + 1.0))
+    inv_df = 1.0 / df
+    for j in range(w.shape[0]):
+        d = (zk - x0[j]) * inv
+        q = 1.0 / (1.0 + (d * d) * inv_df)
+        f = q
+        for _ in range(power - 1):
+            f = f * q
+        out[j] = (c * w[j]) * f
+
+
+@njit(cache=True, fastmath={"nnan", "nsz", "reassoc"}, error_model="numpy")
+def _min_square_residual(x0: np.ndarray, w: np.ndarray, zk: float, inv: float) -> float:
+    """The least ((z - x0) / sigma)^2 over particles of positive weight (inputs finite)."""
+    best = np.inf
+    for j in range(x0.shape[0]):
+        d = (zk - x0[j]) * inv
+        v = d * d if w[j] > 0.0 else np.inf
+        best = min(best, v)
+    return best
+
+
+@njit(cache=True, fastmath=_MAPS, error_model="numpy")
+def _reweight_gaussian_shifted(
+    out: np.ndarray, w: np.ndarray, c: float, x0: np.ndarray, zk: float, sigma: float
+) -> None:
+    """The Gaussian update shifted by the largest likelihood among particles of positive weight.
+
+    out = c w exp(-(d^2 - d_min^2) / 2), for when the unshifted form underflows.
+    """
+    inv = 1.0 / sigma
+    d2min = _min_square_residual(x0, w, zk, inv)
+    for j in range(w.shape[0]):
+        d = (zk - x0[j]) * inv
+        out[j] = (c * w[j]) * _exp_nonpositive(-0.5 * (d * d - d2min))
+
+
+@njit(cache=True, fastmath=_MAPS, error_model="numpy")
 def _reweight_gaussian(
     out: np.ndarray, w: np.ndarray, c: float, x0: np.ndarray, zk: float, sigma: float
 ) -> None:
@@ -662,7 +711,8 @@ def run(
     """One run of ``rls_pf``.
 
     Fills predicted (T,), filtered (T, 3) and used (T, 2); returns the number of resampling
-    events and of weight updates redone in logs (underflow).
+    events and of weight updates redone because the plain linear update underflowed (shifted
+    by the largest likelihood, or in logs).
 
     ``x`` (N, 3) holds the prior particles (it is not modified); the three states are those of
     the run's SFC64 streams (see :func:`sfc64_state`), advanced in place. Bounds that are absent
@@ -692,6 +742,7 @@ def run(
     window = np.full(12, np.nan)
     scale = 1.0 / (8.0 * h**3)
     n_uniforms = 1 if scheme == 0 else N
+    student_odd = likelihood == 1 and df == math.floor(df) and int(df) % 2 == 1 and df < 100
     always = threshold >= 1.0
     h_opt = (4.0 / (N * 5.0)) ** (1.0 / 7.0)
     a_prev = np.nan
@@ -726,6 +777,8 @@ def run(
         if math.isfinite(zk):
             if likelihood == 0:
                 _reweight_gaussian(w_new, w, 1.0 / wsum, xa[0], zk, sigma)
+            elif student_odd:
+                _reweight_student_odd(w_new, w, 1.0 / wsum, xa[0], zk, sigma, df)
             else:
                 peak = _log_likelihood(xa[0], zk, sigma, likelihood, df, w, ll)
                 if peak > -np.inf:
@@ -733,11 +786,17 @@ def run(
                 else:
                     w_new[:] = 0.0  # the fallback below applies the recovery rule
             total, s0, s1, s2, sq = _moments(xa, w_new)
+            if likelihood == 0 and not (total > _TINY and math.isfinite(total)):
+                # Every particle beyond ~38 sigma (a lost track, an outlier): shift by the
+                # largest likelihood, still vectorised.
+                fallbacks += 1
+                _reweight_gaussian_shifted(w_new, w, 1.0 / wsum, xa[0], zk, sigma)
+                total, s0, s1, s2, sq = _moments(xa, w_new)
             if not (total > _TINY and math.isfinite(total)):
                 # The linear weights underflowed (or came close) where log-weights would not:
                 # redo this update in logs, as particle.log_likelihood_update does, with its
                 # recovery rule (every likelihood zero: uniform weights).
-                fallbacks += 1
+                fallbacks += likelihood != 0  # a Gaussian update was counted above
                 _log_likelihood(xa[0], zk, sigma, likelihood, df, w, ll)
                 top = -np.inf
                 for j in range(N):
