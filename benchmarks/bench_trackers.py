@@ -188,14 +188,14 @@ def main(argv: list[str] | None = None) -> dict:
     # (b) batched, R = 100 x N = 1000.
     runs = 20 if args.quick else 100
     zb, _ = series(2000, runs)
-    fast = per_particle_step(zb, h, 1000, max(1, repeats // 2))
+    fast = per_particle_step(zb, h, 1000, max(1, repeats // 2 + 1))
     ref = per_particle_step(zb[:10], h, 1000, 1, engine="numpy")
     results["b"] = {"runs": runs, "numba_ns": fast * 1e9, "numpy_reference_ns": ref * 1e9,
                     "speedup": ref / fast}
 
     # (c) scaling in N and in T.
     Ns = [100, 1000, 10000]
-    zc, _ = series(2000, 1 if args.quick else 5)
+    zc, _ = series(2000, 1 if args.quick else 2)
     costN = [per_particle_step(zc, h, n, repeats) * n * zc.size for n in Ns]
     c0, c1 = fit_line(np.array(Ns, float), np.array(costN))
     Ts = [1000, 10000, 100000]
