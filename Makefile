@@ -14,10 +14,24 @@ CORES ?= all
 RUN := PATH="$(BIN):$$PATH"
 PIP := --disable-pip-version-check --no-input --quiet
 
-.PHONY: report test bench lab venv clean
+.PHONY: report test bench lab venv clean unlock-stale
 
-report: $(STAMP)
-	$(RUN) snakemake --cores $(CORES) --config configfile=$(CONFIG)
+# --rerun-incomplete: a job killed after its output was renamed into place (outputs are written
+# to a temporary name and renamed, so they are whole) is simply run again.
+report: $(STAMP) unlock-stale
+	$(RUN) snakemake --cores $(CORES) --rerun-incomplete --config configfile=$(CONFIG)
+
+# A run killed outright (SIGKILL, power loss) leaves Snakemake's lock behind, and every later run
+# would stop at it. The lock is only removed when no Snakemake process has this directory as
+# its working directory, so two runs in one directory are still kept apart.
+unlock-stale:
+	@if [ -n "$$(ls -A .snakemake/locks 2>/dev/null)" ]; then \
+		for p in $$(pgrep -f 'bin/snake[m]ake'); do \
+			[ "$$(readlink /proc/$$p/cwd)" = "$(CURDIR)" ] && exit 0; \
+		done; \
+		echo "make: removing the lock of an interrupted run (no Snakemake process runs here)"; \
+		rm -f .snakemake/locks/*; \
+	fi
 
 test: $(STAMP)
 	$(RUN) pytest

@@ -305,8 +305,9 @@ display(
         report.cost_rows(costs),
         ["tracker", "us per step", "real-time factor", "us per run-step, batched",
          "ns per particle-step"],
-        caption=f"One series of 1000 steps at h = {h:g} s, N = {cfg['trackers']['n_particles']} "
-        "particles; batched: 20 runs at once",
+        caption=f"One series of up to 1000 steps at h = {h:g} s, N = "
+        f"{cfg['trackers']['n_particles']} particles unless the variant sets its own; batched: "
+        "up to 20 runs at once (fewer steps and runs for a PF of many particles)",
     )
 )
 display(Markdown(report.cost_text(costs, h)))

@@ -42,6 +42,13 @@ def resilience_config() -> dict:
     variant no sweep or fault scenario runs) on 200 000 particles."""
     cfg = tiny_config(yaml.safe_load(CONFIG.read_text()))
     cfg["variants"][SLOW_VARIANT] = {**cfg["variants"][SLOW_VARIANT], "n_particles": 200_000}
+    # One sweep point and one fault scenario: every rule still runs, in half the jobs (each
+    # pipeline here is run five times over).
+    cfg["sweeps"]["points"] = {"default": [{}]}
+    cfg["faults"]["scenarios"] = {
+        "none": cfg["faults"]["scenarios"]["none"],
+        "blackout": cfg["faults"]["scenarios"]["blackout"],
+    }
     return cfg
 
 
@@ -57,7 +64,8 @@ def copy_pipeline(dest: Path, source: Path = REPO) -> Path:
 
 
 def make_report_args(configfile: Path) -> list[str]:
-    """The Makefile's ``report`` recipe as an argument list, on 2 cores."""
+    """The Makefile's ``report`` recipe as an argument list, on 2 cores (its unlock-stale
+    prerequisite is run separately where a test needs it)."""
     text = (REPO / "Makefile").read_text()
     recipe = re.search(r"^report:.*\n\t(.+)$", text, flags=re.M).group(1)
     recipe = recipe.replace("$(RUN)", "").replace("$(CORES)", "2")
@@ -171,13 +179,17 @@ def processes_in(workdir: Path) -> list[int]:
 
 def normalised_report(workdir: Path) -> tuple[str, dict]:
     """report.html and report.ipynb without what is known to differ from run to run: random
-    cell ids, nbclient's execution timestamps, and object addresses in text/plain reprs."""
+    cell ids, nbclient's execution timestamps, object addresses in text/plain reprs, and the
+    cost-per-step section (times measured while the report is built)."""
     html = (workdir / "report" / "report.html").read_text()
     html = re.sub(r"cell-id=[0-9a-f-]+", "cell-id=", html)
+    html = re.sub(r"Cost per step.*?What was hard", "", html, flags=re.S)
     nb = json.loads((workdir / "report" / "report.ipynb").read_text())
     for cell in nb["cells"]:
         cell.pop("id", None)
         cell.get("metadata", {}).pop("execution", None)
+        if "speed.cost_table" in "".join(cell.get("source", "")):
+            cell.pop("outputs", None)
     text = re.sub(r" at 0x[0-9a-f]+>", " at 0x>", json.dumps(nb, sort_keys=True))
     return html, json.loads(text)
 
@@ -232,15 +244,23 @@ def killed(pipelines, reference) -> SimpleNamespace:
     for pid in survivors:
         os.kill(pid, signal.SIGKILL)
     damaged = damaged_files(work)
-    plain = pipelines.run(work)
-    unlock = pipelines.run(work, "--unlock")
-    resumed = pipelines.run(work, "--rerun-incomplete")
+    locked = any((work / ".snakemake" / "locks").glob("*"))
+    # What `make report` does again: its unlock-stale prerequisite, then the recipe.
+    unlock = subprocess.run(
+        ["make", "-s", "-f", str(REPO / "Makefile"), "unlock-stale"],
+        cwd=work,
+        env=pipelines.env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    resumed = pipelines.run(work)
     return SimpleNamespace(
         work=work,
         at_kill=at_kill,
         survivors=survivors,
         damaged=damaged,
-        plain=plain,
+        locked=locked,
         unlock=unlock,
         resumed=resumed,
     )
@@ -284,16 +304,16 @@ def test_kill_leaves_no_partial_file(killed):
     assert killed.damaged == []
 
 
-def test_rerun_after_a_kill_says_what_to_do(killed):
-    """After a SIGKILL, Snakemake's lock is left behind (and a job killed after its output was
-    renamed into place leaves that output marked incomplete): `make report` stops and names the
-    remedy, --unlock (or --rerun-incomplete), in a line, without a traceback."""
-    res = killed.plain
-    text = res.stdout + res.stderr
-    assert res.returncode != 0
-    assert "--unlock" in text or "--rerun-incomplete" in text, text[-3000:]
-    assert "Traceback" not in text
+def test_rerun_after_a_kill_removes_the_stale_lock(killed):
+    """After a SIGKILL, Snakemake's lock is left behind; `make report` removes it (no Snakemake
+    process runs in the directory), says so in one line, and runs again with
+    --rerun-incomplete (a job killed after its output was renamed into place leaves that output
+    marked incomplete)."""
+    assert killed.locked, "the kill left no lock: the test no longer tests the stale-lock path"
     assert killed.unlock.returncode == 0, killed.unlock.stderr[-3000:]
+    assert "removing the lock of an interrupted run" in killed.unlock.stdout
+    assert not any((killed.work / ".snakemake" / "locks").glob("*.lock"))
+    assert "--rerun-incomplete" in make_report_args(Path("x.yaml"))
 
 
 def test_resumed_run_matches_an_uninterrupted_one(killed, reference):

@@ -17,6 +17,8 @@ import numpy as np
 
 from . import trackers
 
+_WORK = 20_000_000  # particle-steps per timing, at most (about 0.2 s)
+
 
 def step_cost(
     method: str,
@@ -65,8 +67,13 @@ def cost_table(
         method, params = tracker_params(cfg, variant)
         if params.get("process_noise") == "tuned":
             params["process_noise"] = cfg["trackers"]["process_noise"]
-        single = step_cost(method, params, h, steps=steps)
-        batched = step_cost(method, params, h, steps=steps, runs=batch, repeats=1)
+        # A PF of many particles is timed on fewer steps and runs: about 2e7 particle-steps
+        # (0.2 s) at most, whatever the config's N.
+        n = int(params["n_particles"]) if method == "rls_pf" else 1
+        n_steps = int(min(steps, max(20, _WORK // (10 * n))))
+        runs = int(min(batch, max(1, _WORK // (n * n_steps))))
+        single = step_cost(method, params, h, steps=n_steps)
+        batched = step_cost(method, params, h, steps=n_steps, runs=runs, repeats=1)
         row = {
             "variant": variant,
             "us_per_step": single * 1e6,
