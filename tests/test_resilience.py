@@ -333,13 +333,6 @@ def test_resumed_report_matches_up_to_ids_and_timings(killed, reference):
     assert nb == nb_ref
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="cli.atomic_path writes to .<name>.<random><suffix> beside the output and renames it; "
-    "a SIGKILL between its mkstemp and the rename (the whole of measure's computation, or any "
-    "write) leaves that file, empty or partial, for good: no run, nor Snakemake (it is no "
-    "output), nor `make clean` removes it",
-)
 def test_next_run_removes_a_killed_writers_temporary_file(tmp_path):
     # What `python -m aptrack measure` leaves when killed 0.34-0.36 s into a default-config run
     # (measured: an empty, then a 144 kB part of the 9.7 MB archive), here for the scenario.

@@ -9,6 +9,7 @@ file behind.
 from __future__ import annotations
 
 import argparse
+import glob
 import os
 import sys
 import tempfile
@@ -21,9 +22,16 @@ from . import config as config_mod
 
 @contextmanager
 def atomic_path(path: str | Path, suffix: str | None = None):
-    """Yield a temporary path beside ``path``; rename it to ``path`` only on success."""
+    """Yield a temporary path beside ``path``; rename it to ``path`` only on success.
+
+    A writer killed outright (SIGKILL) leaves its temporary file, which nothing else would ever
+    remove: the next writer of the same output removes such leftovers first (one job writes an
+    output at a time; Snakemake's lock sees to that).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    for stale in path.parent.glob(f".{glob.escape(path.name)}.*"):
+        stale.unlink(missing_ok=True)
     fd, tmp = tempfile.mkstemp(
         dir=path.parent, prefix=f".{path.name}.", suffix=suffix or path.suffix
     )
