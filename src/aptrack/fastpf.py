@@ -11,9 +11,11 @@ particles' filters are per-step numpy too), hence the hand-written kernel. Per s
   the bounded (a, b) (:class:`aptrack.identify.ForgettingRLS`, ``trackers._Identifier``);
 - eq. (2): the zero-order-hold transition F(a), g(a) (:func:`aptrack.model.discretize`, the same
   series/closed-form split) and the held jerk noise, one normal draw per particle;
-- eq. (11)-(12): the bootstrap weight update, kept as linear weights scaled by the largest
-  likelihood (one exp per particle instead of the reference's three), falling back to the log
-  domain when that would underflow; the all-zero recovery rule to uniform weights;
+- eq. (11)-(12): the bootstrap weight update on linear weights, one vectorised exp per particle
+  (the reference takes three, in logs); when that underflows (every particle beyond ~38 sigma)
+  it is redone shifted by the largest likelihood, and in logs as the last resort, with the
+  reference's recovery rule (every likelihood zero: uniform weights). For odd Student-t df the
+  weight is a power of 1 / (1 + d^2 / df), with no exp at all;
 - eq. (13): the predicted (before the update) and filtered (after) weighted means;
 - resampling at ESS < threshold N (the four schemes of :mod:`aptrack.particle`) and the
   regularisation jitter of ``trackers._regularise``.
@@ -56,8 +58,9 @@ _TINY = 1e-280
 
 # Floating-point licences of the hot loops. "contract" lets LLVM fuse a * b + c into one FMA;
 # "reassoc" lets it reorder the particle sums so that they vectorise (the order is fixed for a
-# given machine, so results are still reproducible bit for bit there). Neither "nnan" nor "ninf":
-# the kernel relies on -inf (dead weights, absent bounds) and NaN (missing samples).
+# given machine, so results are still reproducible bit for bit there). Neither "nnan" nor "ninf"
+# in general: the kernel relies on -inf (dead weights, absent bounds) and NaN (missing samples);
+# only the min reduction of _min_square_residual, which sees neither, has "nnan".
 _SUMS = {"contract", "reassoc"}
 _MAPS = {"contract"}
 
