@@ -76,7 +76,53 @@ BAD = [
         "scenario.speed_m_s",
     ),
     ("dpi zero", lambda c: c["figures"].__setitem__("dpi", 0), "figures.dpi"),
+    (
+        "n_particles zero",
+        lambda c: c["trackers"].__setitem__("n_particles", 0),
+        "trackers.n_particles",
+    ),
+    (
+        "n_particles negative",
+        lambda c: c["trackers"].__setitem__("n_particles", -100),
+        "trackers.n_particles",
+    ),
+    (
+        "n_particles fractional",
+        lambda c: c["trackers"].__setitem__("n_particles", 10.5),
+        "trackers.n_particles",
+    ),
+    (
+        "forgetting zero",
+        lambda c: c["trackers"].__setitem__("forgetting", 0),
+        "trackers.forgetting",
+    ),
+    (
+        "forgetting above one",
+        lambda c: c["trackers"].__setitem__("forgetting", 1.01),
+        "trackers.forgetting",
+    ),
+    ("fov zero", lambda c: c["metrics"].__setitem__("fov_mrad", 0), "metrics.fov_mrad"),
+    ("fov negative", lambda c: c["metrics"].__setitem__("fov_mrad", -3), "metrics.fov_mrad"),
+    (
+        "unknown tracker method",
+        lambda c: c["variants"]["rls_pf"].__setitem__("method", "imm"),
+        "variants.rls_pf.method",
+    ),
+    (
+        "unknown tracker in the sweeps",
+        lambda c: c["sweeps"].__setitem__("variants", ["rls_pf", "ukf"]),
+        "sweeps.variants",
+    ),
+    (
+        "unknown likelihood",
+        lambda c: c["trackers"].__setitem__("likelihood", "cauchy"),
+        "trackers.likelihood",
+    ),
 ]
+
+# The issue asks for at least 20 bad configs through the CLI and the Snakefile (test_pipeline
+# runs every case above, and its own YAML-text cases, through both).
+assert len(BAD) >= 20, len(BAD)
 
 
 def test_default_config_is_valid(default_config):
@@ -126,6 +172,10 @@ def test_missing_file(tmp_path):
             ("scenario", "speed_m_s"),
             ("scenario", "geometry", "L_m"),
             ("measurement", "meas_std_mrad"),
+            ("trackers", "n_particles"),
+            ("trackers", "forgetting"),
+            ("trackers", "meas_std"),
+            ("metrics", "fov_mrad"),
         ]
     ),
     value=st.one_of(
