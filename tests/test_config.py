@@ -130,15 +130,20 @@ def test_default_config_is_valid(default_config):
     assert config.load(config.DEFAULT_CONFIG) == default_config
 
 
-@pytest.mark.parametrize(("what", "mutate", "key"), BAD, ids=[b[0] for b in BAD])
-def test_bad_values_name_their_key(default_config, what, mutate, key):
-    cfg = copy.deepcopy(default_config)
+def assert_rejected_naming(cfg: dict, mutate, key: str) -> None:
+    """The mutated copy of cfg fails validation with one line naming ``key``."""
+    cfg = copy.deepcopy(cfg)
     mutate(cfg)
     with pytest.raises(config.ConfigError) as exc:
         config.validate(cfg)
     message = str(exc.value)
     assert message.startswith(f"config error: {key}: "), message
     assert "\n" not in message
+
+
+@pytest.mark.parametrize(("what", "mutate", "key"), BAD, ids=[b[0] for b in BAD])
+def test_bad_values_name_their_key(default_config, what, mutate, key):
+    assert_rejected_naming(default_config, mutate, key)
 
 
 @pytest.mark.parametrize(

@@ -11,6 +11,7 @@ import pytest
 import scipy.stats
 import yaml
 from conftest import tiny_config
+from test_config import assert_rejected_naming
 
 from aptrack import cli, config, evaluate, measure, report, scenario
 
@@ -548,13 +549,7 @@ FAULT_BAD = [
 
 @pytest.mark.parametrize(("what", "mutate", "key"), FAULT_BAD, ids=[b[0] for b in FAULT_BAD])
 def test_bad_fault_values_name_their_key(default_config, what, mutate, key):
-    cfg = copy.deepcopy(default_config)
-    mutate(cfg)
-    with pytest.raises(config.ConfigError) as exc:
-        config.validate(cfg)
-    message = str(exc.value)
-    assert message.startswith(f"config error: {key}: "), message
-    assert "\n" not in message
+    assert_rejected_naming(default_config, mutate, key)
 
 
 def test_good_fault_values_pass(default_config):
