@@ -33,13 +33,13 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   n_particles: 1000  # particles of the PF: the usual order for a 3-state bootstrap filter; the count sweep shows what fewer or more do
   resampling: systematic  # resampling scheme (systematic, stratified, residual, multinomial): systematic has the lowest variance of the cheap schemes
   resample_threshold: 0.5  # resample when ESS < 0.5 N, the customary trigger (Doucet & Johansen; Chopin's particles)
-  forgetting: 0.99  # forgetting factor r of eq. (9): a memory of 1/(1-r) = 100 samples (2 s), shorter than every segment (5-30 s) and long enough to average the noise
+  forgetting: 0.99  # forgetting factor r of eq. (9): a nominal memory of 1/(1-r) = 100 samples (2 s), shorter than every segment (5-30 s) and long enough to average the noise; measured: the wind-up guard below caps the excited direction too, so the actual memory is about 1150 rows (23 s) for any r <= 0.999 and the forgetting sweep measures little (tests/test_faults.py, xfail)
   alpha: 1.0  # alpha of eq. (9): scales every weight alike and cancels out of eq. (10)
   identify_from: measurements  # what feeds eq. (5)-(6): the raw measured angles, the paper's "sequence dynamic observation X(k)"; filtered = the filter's own estimates
   estimator: ls  # how eq. (10) is solved: ls = the paper's weighted least squares (recursive); iv = instrumental variables, free of the raw samples' errors-in-variables bias
   rls_prior: [0.0, 0.0]  # (a, b) before identification: the constant-acceleration model, the Kalman baseline's
   rls_prior_std: [1.0, 0.01]  # prior std of (a, b), 1/s and rad/s^3: Singer time constants of order 1 s, jerk of order 10 mrad/s^3 (5x the path's largest); the RLS prior covariance follows from it and the sensor noise
-  rls_windup_factor: 1.0  # wind-up guard: no eigenvalue of the RLS covariance above this times the prior's largest (never less certain than before any data)
+  rls_windup_factor: 1.0  # wind-up guard: no eigenvalue of the RLS covariance above this times the prior's largest (never less certain than before any data); it is also what keeps rls_pf stable: loosened to 10 (so that r acts), r = 0.99 lets the PF diverge in some runs (radial RMSE 3.5 mrad, max 264 mrad on 30 runs) and r = 0.95 in most
   a_bounds: [-20.0, 0.0]  # the a that may set the transition, 1/s: a <= 0 (an acceleration growing exponentially is no platform's motion), a >= -20 (time constants of 50 ms and more); b follows a onto the bound
   b_bounds: null  # bounds on b, rad/s^3: none
   fixed_params: null  # (a, b) with identification switched off; null = identify (the rls_pf_fixed variant sets it)
