@@ -39,7 +39,7 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   estimator: ls  # how eq. (10) is solved: ls = the paper's weighted least squares (recursive); iv = instrumental variables, free of the raw samples' errors-in-variables bias
   rls_prior: [0.0, 0.0]  # (a, b) before identification: the constant-acceleration model, the Kalman baseline's
   rls_prior_std: [1.0, 0.01]  # prior std of (a, b), 1/s and rad/s^3: Singer time constants of order 1 s, jerk of order 10 mrad/s^3 (5x the path's largest); the RLS prior covariance follows from it and the sensor noise
-  rls_windup_factor: 1.0  # wind-up guard: no eigenvalue of the RLS covariance above this times the prior's largest (never less certain than before any data); it is also what keeps rls_pf stable: loosened to 10 (so that r acts), r = 0.99 lets the PF diverge in some runs (radial RMSE 3.5 mrad, max 264 mrad on 30 runs) and r = 0.95 in most
+  rls_windup_factor: 1.0  # wind-up guard: no eigenvalue of the RLS covariance above this times the prior's largest (never less certain than before any data); it is also what keeps rls_pf stable: loosened to 10 (so that r acts), r = 0.99 lets the PF diverge in some runs (radial RMSE 3.5 mrad, max 264 mrad on 30 runs) and with r = 0.95 it blows up (radial RMSE 4e6 mrad)
   a_bounds: [-20.0, 0.0]  # the a that may set the transition, 1/s: a <= 0 (an acceleration growing exponentially is no platform's motion), a >= -20 (time constants of 50 ms and more); b follows a onto the bound
   b_bounds: null  # bounds on b, rad/s^3: none
   fixed_params: null  # (a, b) with identification switched off; null = identify (the rls_pf_fixed variant sets it)
