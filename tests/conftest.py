@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import shutil
 from pathlib import Path
 
 import pytest
@@ -10,6 +11,20 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config" / "config.yaml"
+#: What a copy of the pipeline needs: the workflow, its config, notebook, package and inputs.
+PIPELINE = ("Snakefile", "config", "notebooks", "src", "data/paper", "envs")
+
+
+def copy_pipeline(dest: Path, source: Path = REPO) -> Path:
+    """Copy the pipeline's files from ``source`` to ``dest`` (no caches); return ``dest``."""
+    for part in PIPELINE:
+        src = source / part
+        if src.is_dir():
+            shutil.copytree(src, dest / part, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            (dest / part).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(src, dest / part)
+    return dest
 
 
 @pytest.fixture(scope="session")

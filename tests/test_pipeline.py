@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import subprocess
 import sys
 import time
@@ -12,7 +11,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import REPO
+from conftest import REPO, copy_pipeline
 
 pytestmark = pytest.mark.slow
 BIN = Path(sys.executable).parent
@@ -229,14 +228,7 @@ EVERYTHING = {
 
 def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     # A copy of the workflow, so that its package files can be edited without touching the repo.
-    copy = tmp_path / "repo"
-    for part in ("Snakefile", "config", "notebooks", "src", "data/paper", "envs"):
-        src = REPO / part
-        if src.is_dir():
-            shutil.copytree(src, copy / part, ignore=shutil.ignore_patterns("__pycache__"))
-        else:
-            (copy / part).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy(src, copy / part)
+    copy = copy_pipeline(tmp_path / "repo")
     work = tmp_path / "work"
     work.mkdir()
 

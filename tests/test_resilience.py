@@ -16,7 +16,6 @@ import json
 import os
 import re
 import shlex
-import shutil
 import signal
 import subprocess
 import sys
@@ -27,11 +26,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import yaml
-from conftest import CONFIG, REPO, tiny_config
+from conftest import CONFIG, REPO, copy_pipeline, tiny_config
 
 pytestmark = pytest.mark.slow
 BIN = Path(sys.executable).parent
-PIPELINE = ("Snakefile", "config", "notebooks", "src", "data/paper", "envs")
 # The track job the kill aims at, made slow in the config below.
 SLOW_VARIANT = "rls_pf_fixed"
 TIMEOUT = 900
@@ -50,17 +48,6 @@ def resilience_config() -> dict:
         "blackout": cfg["faults"]["scenarios"]["blackout"],
     }
     return cfg
-
-
-def copy_pipeline(dest: Path, source: Path = REPO) -> Path:
-    for part in PIPELINE:
-        src = source / part
-        if src.is_dir():
-            shutil.copytree(src, dest / part, ignore=shutil.ignore_patterns("__pycache__"))
-        else:
-            (dest / part).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy(src, dest / part)
-    return dest
 
 
 def make_report_args(configfile: Path) -> list[str]:
