@@ -1,9 +1,10 @@
 """aptrack pipeline: Cao & Guo (2015) replicated, from config/config.yaml to report/report.html.
 
-The config file is `config/config.yaml`, or another given as `--config configfile=PATH` (what
-`make report CONFIG=PATH` does); the jobs read it through $APTRACK_CONFIG. It is validated by
-aptrack first (one-line errors, no output written), then by snakemake.utils.validate against
-config/schema.yaml. Every rule is a one-line
+The config is `config/config.yaml`, with files given as `--configfile FILE` merged over it
+(Snakemake's own way), or another file given as `--config configfile=PATH` in its place (what
+`make report CONFIG=PATH` does); the jobs read the same files through $APTRACK_CONFIG. It is
+validated by aptrack first (one-line errors, no output written), then by
+snakemake.utils.validate against config/schema.yaml. Every rule is a one-line
 call of the package; the package modules a rule uses are inputs, so editing them reruns it, and
 the config sections it reads are params, so changing one reruns only the rules that read it.
 """
@@ -12,6 +13,7 @@ import os
 import sys
 from pathlib import Path
 
+import snakemake.common.configfile
 from snakemake.utils import min_version, validate
 
 from aptrack import config as aptrack_config
@@ -19,23 +21,42 @@ from aptrack import config as aptrack_config
 min_version("9.0")
 
 BASE = Path(workflow.basedir)
-CONFIGFILE = str(Path(config.pop("configfile", BASE / "config" / "config.yaml")).resolve())
-if config:
+DEFAULT_CONFIG = BASE / "config" / "config.yaml"
+
+
+configfile: str(DEFAULT_CONFIG)
+
+
+# Two ways to run on another config. `snakemake --configfile FILE` (Snakemake's own): FILE is
+# merged over the default, key by key, as Snakemake merges it. `--config configfile=FILE` (what
+# `make report CONFIG=FILE` does): FILE replaces the default whole. Other `--config key=value`
+# overrides are refused: the jobs read the config from its files, so it must live in files.
+_overrides = dict(workflow.config_settings.overwrite_config)
+_files = [str(Path(f).resolve()) for f in workflow.overwrite_configfiles]
+if "configfile" in _overrides:
+    CONFIG_FILES = [str(Path(_overrides.pop("configfile")).resolve())]
+else:
+    CONFIG_FILES = [str(DEFAULT_CONFIG), *_files]
+_from_files = {}
+for _f in _files:
+    _from_files = aptrack_config.merge(_from_files, snakemake.common.configfile.load_configfile(_f))
+_extra = sorted(k for k in _overrides if _overrides[k] != _from_files.get(k))
+if _extra:
     print(
-        f"config error: {sorted(config)[0]}: command-line overrides are not supported; "
-        "edit a copy of config/config.yaml and pass configfile=PATH",
+        f"config error: {_extra[0]}: command-line overrides are not supported; "
+        "put them in a file and pass --configfile FILE",
         file=sys.stderr,
     )
     sys.exit(2)
 try:
-    CFG = aptrack_config.load(CONFIGFILE)
+    CFG = aptrack_config.load(*CONFIG_FILES)
 except aptrack_config.ConfigError as err:
     print(err, file=sys.stderr)
     sys.exit(2)
 validate(CFG, str(BASE / "config" / "schema.yaml"))
 # The jobs find the config through the environment, not a param or an input: a rule reruns when
 # the sections it reads change (its ``cfg`` param), not when the file's path or another key does.
-os.environ["APTRACK_CONFIG"] = CONFIGFILE
+os.environ["APTRACK_CONFIG"] = os.pathsep.join(CONFIG_FILES)
 
 
 envvars:
@@ -44,9 +65,20 @@ envvars:
 ENV = "envs/aptrack.yaml"
 
 
+PACKAGE = BASE / "src" / "aptrack"
+
+
 def code(*modules):
-    """The package files a rule runs: the CLI and config, plus the modules named."""
-    return [str(BASE / "src" / "aptrack" / m) for m in ("cli.py", "config.py", *modules)]
+    """The package files a rule runs: the CLI, config and store, plus the modules named.
+
+    A name without ``.py`` is a subpackage: every module in it, so a file added there is an
+    input too.
+    """
+    out = []
+    for m in ("cli.py", "config.py", "store.py", "rng.py", *modules):
+        path = PACKAGE / m
+        out += sorted(map(str, path.glob("*.py"))) if path.is_dir() else [str(path)]
+    return out
 
 
 def sections(*keys):
@@ -82,7 +114,7 @@ rule scenario:
 
 rule measure:
     input:
-        code("measure.py", "scenario.py", "store.py"),
+        code("measure.py", "scenario.py"),
         scenario="data/scenario.csv",
     output:
         "data/measurements.npz",
@@ -104,7 +136,8 @@ def tuned(variant):
 
 rule tune:
     input:
-        code("evaluate.py", "trackers.py", "model.py", "identify.py", "measure.py", "store.py"),
+        code("evaluate.py", "experiment.py", "trackers", "model.py", "identify.py", "particle.py",
+             "measure.py"),
         scenario="data/scenario.csv",
     output:
         "data/tuning.csv",
@@ -122,8 +155,8 @@ rule tune:
 
 rule track:
     input:
-        code("trackers.py", "fastpf.py", "model.py", "identify.py", "particle.py", "measure.py",
-             "store.py"),
+        code("experiment.py", "trackers", "fastpf.py", "model.py", "identify.py", "particle.py",
+             "measure.py", "evaluate.py"),
         measurements="data/measurements.npz",
         tuning=lambda w: ["data/tuning.csv"] if tuned(w.variant) else [],
     output:
@@ -148,7 +181,7 @@ rule track:
 
 rule metrics:
     input:
-        code("evaluate.py", "metrics.py", "store.py", "report.py"),
+        code("evaluate.py", "experiment.py", "metrics.py", "report.py"),
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         measurements="data/measurements.npz",
         tracks=expand("data/tracks/{variant}.npz", variant=VARIANTS),
@@ -200,8 +233,8 @@ for _fault in FAULTS:
 
 rule sweep_track:
     input:
-        code("trackers.py", "fastpf.py", "model.py", "identify.py", "particle.py", "measure.py",
-             "scenario.py", "store.py"),
+        code("experiment.py", "trackers", "fastpf.py", "model.py", "identify.py", "particle.py", "measure.py",
+             "scenario.py", "evaluate.py"),
     output:
         "data/sweeps/tracks/{key}.npz",
     wildcard_constraints:
@@ -228,7 +261,7 @@ def sweep_tracks(wildcards):
 rule sweep:
     input:
         unpack(sweep_tracks),
-        code=code("evaluate.py", "metrics.py", "measure.py", "scenario.py", "store.py"),
+        code=code("evaluate.py", "experiment.py", "metrics.py", "measure.py", "scenario.py"),
     output:
         indicators="data/sweeps/{sweep}/{point}_indicators.csv",
         ratios="data/sweeps/{sweep}/{point}_ratios.csv",
@@ -263,7 +296,7 @@ def fault_tracks(wildcards):
 rule fault:
     input:
         unpack(fault_tracks),
-        code=code("evaluate.py", "metrics.py", "measure.py", "scenario.py", "store.py"),
+        code=code("evaluate.py", "experiment.py", "metrics.py", "measure.py", "scenario.py"),
     output:
         indicators="data/faults/{fault}_indicators.csv",
         ratios="data/faults/{fault}_ratios.csv",
@@ -292,7 +325,7 @@ rule fault:
 
 rule collect:
     input:
-        code("report.py", "store.py"),
+        code(),
         main_indicators="data/main/indicators.csv",
         main_ratios="data/main/ratios.csv",
         sweep_indicators=[f"data/sweeps/{n}/{i}_indicators.csv" for n, i in SWEEP_POINTS],
@@ -318,7 +351,7 @@ rule collect:
 
 rule fig4:
     input:
-        code("plots.py", "scenario.py", "store.py"),
+        code("plots.py", "scenario.py"),
         data="data/fig4.npz",
     output:
         png="figures/fig4_tracking_error.png",
@@ -357,7 +390,8 @@ rule fig3:
 
 rule report:
     input:
-        code("report.py", "scenario.py", "evaluate.py", "plots.py", "speed.py"),
+        code("report.py", "scenario.py", "evaluate.py", "experiment.py", "plots.py", "speed.py",
+             "trackers"),
         notebook=str(BASE / "notebooks" / "report.py"),
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         scenario="data/scenario.csv",

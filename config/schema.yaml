@@ -1,5 +1,5 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
-description: aptrack configuration (config/config.yaml). Non-finite numbers are rejected by aptrack.config before this schema is applied.
+description: aptrack configuration (config/config.yaml). Non-finite numbers are rejected by aptrack.config before this schema is applied. The trackers' part (method names, options) is config/trackers.schema.yaml, generated from the tracker registry by `python -m aptrack schema`.
 type: object
 additionalProperties: false
 required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, metrics, sweeps, faults, figures]
@@ -9,55 +9,6 @@ $defs:
     items: {type: number}
     minItems: 2
     maxItems: 2
-  tracker_params:
-    type: object
-    properties:
-      meas_std: {$ref: "#/$defs/positive"}
-      process_noise:
-        oneOf:
-          - {type: number, minimum: 0}
-          - {const: tuned}
-      process_noise_model: {enum: [held, exact]}
-      prior_std:
-        type: array
-        items: {$ref: "#/$defs/positive"}
-        minItems: 3
-        maxItems: 3
-      n_particles: {type: integer, minimum: 1, maximum: 10000000}
-      resampling: {enum: [systematic, stratified, residual, multinomial]}
-      resample_threshold: {type: number, exclusiveMinimum: 0, maximum: 1}
-      forgetting: {type: number, exclusiveMinimum: 0, maximum: 1}
-      alpha: {$ref: "#/$defs/positive"}
-      identify_from: {enum: [measurements, filtered]}
-      estimator: {enum: [ls, iv]}
-      rls_prior: {$ref: "#/$defs/pair"}
-      rls_prior_std:
-        type: array
-        items: {$ref: "#/$defs/positive"}
-        minItems: 2
-        maxItems: 2
-      rls_windup_factor: {$ref: "#/$defs/positive"}
-      likelihood: {enum: [gaussian, student_t]}
-      likelihood_df: {$ref: "#/$defs/positive"}
-      identify_gate:
-        oneOf:
-          - {type: "null"}
-          - {$ref: "#/$defs/positive"}
-      a_bounds: {$ref: "#/$defs/pair"}
-      b_bounds:
-        oneOf:
-          - {type: "null"}
-          - {$ref: "#/$defs/pair"}
-      fixed_params:
-        oneOf:
-          - {type: "null"}
-          - {$ref: "#/$defs/pair"}
-      kalman_params: {$ref: "#/$defs/pair"}
-      regularisation: {type: number, minimum: 0, maximum: 10}
-      pf_process_noise:
-        oneOf:
-          - {type: "null"}
-          - {type: number, minimum: 0}
   positive:
     type: number
     exclusiveMinimum: 0
@@ -169,9 +120,7 @@ properties:
       meas_std_mrad: {$ref: "#/$defs/positive"}
       faults: {$ref: "#/$defs/faults"}
   trackers:
-    $ref: "#/$defs/tracker_params"
-    unevaluatedProperties: false
-    required: [meas_std, process_noise, process_noise_model, prior_std, n_particles, resampling, resample_threshold, forgetting, alpha, identify_from, estimator, rls_prior, rls_prior_std, rls_windup_factor, a_bounds, b_bounds, fixed_params, kalman_params, regularisation, likelihood, likelihood_df, identify_gate, pf_process_noise]
+    $ref: "trackers.schema.yaml#/$defs/trackers_section"
   tuning:
     type: object
     additionalProperties: false
@@ -194,10 +143,10 @@ properties:
     minProperties: 1
     propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
     additionalProperties:
-      $ref: "#/$defs/tracker_params"
+      $ref: "trackers.schema.yaml#/$defs/tracker_params"
       required: [method]
       properties:
-        method: {enum: [rls_pf, kalman, rls_kf]}
+        method: {$ref: "trackers.schema.yaml#/$defs/method"}
       unevaluatedProperties: false
   metrics:
     type: object
@@ -248,9 +197,9 @@ properties:
         minProperties: 1
         propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
         additionalProperties:
-          $ref: "#/$defs/tracker_params"
+          $ref: "trackers.schema.yaml#/$defs/tracker_params"
           properties:
-            method: {enum: [rls_pf, kalman, rls_kf]}
+            method: {$ref: "trackers.schema.yaml#/$defs/method"}
           unevaluatedProperties: false
       ratios:
         type: array

@@ -103,7 +103,7 @@ display(
     report.table(
         config.open_choices(cfg, CONFIG_PATH),
         {"key": "key", "value": "value", "reason": "reason"},
-        caption=f"Open choices ({CONFIG_PATH.name})",
+        caption=f"Open choices ({config.describe_paths(CONFIG_PATH)})",
     )
 )
 

@@ -59,11 +59,15 @@ def smooth(T: int, runs: int, seed: int, h: float = H) -> tuple[np.ndarray, np.n
 def run(z, method, engine, h=H, seed=0, **params) -> trackers.TrackResult:
     """track() with the checks every case shares: shapes, and nothing NaN or infinite."""
     z = np.asarray(z, dtype=float)
+    params = trackers.entry(method).select(params)
     res = trackers.track(z, h, method, seed=seed, engine=engine, **params)
     assert res.predicted.shape == z.shape
     assert res.filtered.shape == (*z.shape, 3)
-    assert np.isfinite(res.predicted).all(), "predicted holds NaN or inf"
-    assert np.isfinite(res.filtered).all(), "filtered holds NaN or inf"
+    # Before a run's first finite measurement there is no estimate (NaN); after it, no NaN.
+    handed = np.maximum.accumulate(np.isfinite(z), axis=-1)
+    assert np.isnan(res.predicted[~handed]).all()
+    assert np.isfinite(res.predicted[handed]).all(), "predicted holds NaN or inf"
+    assert np.isfinite(res.filtered[handed]).all(), "filtered holds NaN or inf"
     if method == "kalman":
         assert res.params is None
     else:
@@ -421,7 +425,7 @@ def test_discretize_at_zero_is_the_constant_jerk_polynomial(a, h):
 @pytest.mark.parametrize(("method", "engine"), TRACKERS)
 def test_fixed_params_zero(method, engine):
     truth, z = smooth(600, 2, 3)
-    res = run(z, method, engine, fixed_params=(0.0, 0.0))
+    res = run(z, method, engine, fixed_params=(0.0, 0.0), kalman_params=(0.0, 0.0))
     kalman = run(z, "kalman", KALMAN_ENGINE)
     if method != "kalman":
         assert np.all(res.params == 0.0)
@@ -512,19 +516,6 @@ def test_a_million_particles_match_the_kalman_filter(engine):
 # --------------------------------------------------------------------------------------------
 
 
-def coasted_prior_variance(T, h=H):
-    """Var of the angle coasted from the common prior with no measurement (no identification)."""
-    d = trackers.DEFAULTS
-    P = np.diag(np.asarray(d["prior_std"], dtype=float) ** 2)
-    F, _, _, Q = trackers.transition(0.0, 0.0, h, d["process_noise"])
-    out = np.empty(T)
-    for k in range(T):
-        if k:
-            P = F @ P @ F.T + Q
-        out[k] = P[0, 0]
-    return out
-
-
 @pytest.mark.parametrize(("method", "engine"), TRACKERS)
 def test_all_missing(method, engine):
     z = np.full((2, 200), np.nan)
@@ -534,16 +525,10 @@ def test_all_missing(method, engine):
         np.testing.assert_array_equal(
             res.params, np.broadcast_to(trackers.DEFAULTS["rls_prior"], res.params.shape)
         )
+    # No measurement, no hand-over: no estimate at all, and nothing drawn or resampled.
+    assert np.isnan(res.predicted).all() and np.isnan(res.filtered).all()
     if method == "rls_pf":
-        # Nothing to weigh: predicted = filtered, no resampling, and the mean of N particles
-        # coasted from the prior (mean 0, no measurement to take z0 from) is 0 within 5 MC std.
-        np.testing.assert_allclose(res.predicted, res.filtered[..., 0], rtol=1e-12, atol=1e-18)
         assert np.all(res.info["resamples"] == 0)
-        mc_std = np.sqrt(coasted_prior_variance(200) / trackers.DEFAULTS["n_particles"])
-        assert np.all(np.abs(res.predicted) < 5 * mc_std + 1e-12)
-    else:
-        np.testing.assert_array_equal(res.predicted, 0.0)
-        np.testing.assert_array_equal(res.filtered, 0.0)
 
 
 @pytest.mark.parametrize(("method", "engine"), TRACKERS)
@@ -551,12 +536,14 @@ def test_first_sample_missing(method, engine):
     truth, z = smooth(400, 2, 3)
     z[:, 0] = np.nan
     res = run(z, method, engine)
-    # The prior's angle is the first measurement there is, z[1].
+    # The hand-over is at the first measurement there is, z[1]: no estimate before it, and the
+    # prior's angle there.
+    assert np.isnan(res.predicted[:, 0]).all()
     prior_angle_std = trackers.DEFAULTS["prior_std"][0]
     tol = (
         0 if method != "rls_pf" else 5 * prior_angle_std / np.sqrt(trackers.DEFAULTS["n_particles"])
     )
-    np.testing.assert_allclose(res.predicted[:, 0], z[:, 1], rtol=0, atol=tol)
+    np.testing.assert_allclose(res.predicted[:, 1], z[:, 1], rtol=0, atol=tol)
     on_track(res, truth, 200)
 
 

@@ -13,7 +13,7 @@ import yaml
 from conftest import tiny_config
 from test_config import assert_rejected_naming
 
-from aptrack import cli, config, evaluate, measure, report, scenario
+from aptrack import cli, config, evaluate, experiment, measure, report, scenario
 
 SIGMA_MRAD = 0.2
 
@@ -308,10 +308,12 @@ def test_every_tracker_is_finite_under_every_fault(tiny):
     for fault in tiny["faults"]["scenarios"]:
         pcfg, data = cli._fault_data(tiny, fault)
         for variant in tiny["faults"]["variants"]:
-            _, res = cli.run_variant(pcfg, variant, data["z"])
+            _, res = experiment.run_variant(pcfg, variant, data["z"])
             assert res.predicted.shape == data["z"].shape
-            assert np.all(np.isfinite(res.predicted)), (fault, variant)
-            assert np.all(np.isfinite(res.filtered)), (fault, variant)
+            # Finite from each run's hand-over (its first finite measurement) on.
+            handed = np.maximum.accumulate(np.isfinite(data["z"]), axis=-1)
+            assert np.all(np.isfinite(res.predicted[handed])), (fault, variant)
+            assert np.all(np.isfinite(res.filtered[handed])), (fault, variant)
 
 
 # -- re-acquisition ------------------------------------------------------------------------------

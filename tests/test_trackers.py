@@ -7,7 +7,7 @@ import pytest
 from scipy.linalg import expm
 
 from aptrack import trackers
-from aptrack.cli import tracker_params
+from aptrack.experiment import variant_spec as tracker_params
 
 H = 0.02
 SIGMA = 2e-4
@@ -69,6 +69,7 @@ def test_batched_kalman_equals_filterpy(method, model):
     _, z = smooth_series(400, 3, 1)
     z[1, 100:130] = np.nan  # a gap: both coast through it
     kw = {"process_noise_model": model, "identify_from": "filtered"}
+    kw = trackers.entry(method).select(kw)
     ours = trackers.track(z, H, method, **kw)
     ref = trackers.track(z, H, method, engine="filterpy", **kw)
     np.testing.assert_allclose(ours.predicted, ref.predicted, rtol=0, atol=1e-12)
@@ -87,8 +88,12 @@ def test_kalman_is_a_real_filter():
     assert rmse_filter < 0.6 * rmse_meas
 
 
+PF300 = {"n_particles": 300}
+PF200 = {"n_particles": 200}
+
+
 def _pf_kf_distance(z, n, **kw):
-    kf = trackers.track(z, H, "kalman", **kw)
+    kf = trackers.track(z, H, "kalman", **trackers.entry("kalman").select(kw))
     pf = trackers.track(z, H, "rls_pf", seed=7, n_particles=n, **kw)
     return np.sqrt(np.mean((pf.filtered[..., 0] - kf.filtered[..., 0]) ** 2))
 
@@ -157,13 +162,14 @@ def test_positive_control_identifies_a_and_b(method, feed):
     rng = np.random.default_rng(0)
     sigma = 1e-9
     z = x[:, 0] + sigma * rng.standard_normal(x.shape[0])
+    pf = {"n_particles": 500} if method == "rls_pf" else {}
     res = trackers.track(
         z,
         h,
         method,
         seed=0,
         meas_std=sigma,
-        n_particles=500,
+        **pf,
         forgetting=0.99,
         identify_from=feed,
         rls_prior_std=(10.0, 10.0),
@@ -203,8 +209,10 @@ def test_missing_samples_are_coasted_through(method):
     truth, z = smooth_series(600, 2, 6)
     z[:, 200:300] = np.nan
     z[0, ::7] = np.nan
-    res = trackers.track(z, H, method, seed=0, n_particles=300)
-    assert np.all(np.isfinite(res.predicted)) and np.all(np.isfinite(res.filtered))
+    res = trackers.track(z, H, method, seed=0, **trackers.entry(method).select(PF300))
+    # Run 0's first sample is missing: its hand-over is at the second.
+    assert np.isnan(res.predicted[0, 0]) and np.isnan(res.filtered[0, 0]).all()
+    assert np.all(np.isfinite(res.predicted[:, 1:])) and np.all(np.isfinite(res.filtered[:, 1:]))
     # Coasting on a smooth path keeps the prediction near the truth through the gap...
     assert np.max(np.abs(res.predicted[1, 200:300] - truth[200:300])) < 3e-3
     # ...and the tracker is back on the measurements after it.
@@ -217,7 +225,7 @@ def test_likelihood_underflow_gives_finite_output(method, outlier):
     # A measurement far outside the cloud: every particle's likelihood underflows.
     _, z = smooth_series(300, 1, 7)
     z[0, 150] = outlier
-    res = trackers.track(z, H, method, seed=0, n_particles=200)
+    res = trackers.track(z, H, method, seed=0, **trackers.entry(method).select(PF200))
     assert np.all(np.isfinite(res.predicted)) and np.all(np.isfinite(res.filtered))
 
 
@@ -225,7 +233,7 @@ def test_bad_arguments():
     z = np.zeros(20)
     with pytest.raises(ValueError, match="unknown tracker"):
         trackers.track(z, H, "imm")
-    with pytest.raises(TypeError, match="unknown tracker parameter"):
+    with pytest.raises(TypeError, match="'particles' is not an option of tracker 'kalman'"):
         trackers.track(z, H, "kalman", particles=5)
     with pytest.raises(ValueError, match="infinite"):
         trackers.track(np.array([0.0, np.inf, 0.0]), H, "kalman")

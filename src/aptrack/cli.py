@@ -9,41 +9,13 @@ file behind.
 from __future__ import annotations
 
 import argparse
-import glob
 import os
 import sys
-import tempfile
 from collections.abc import Callable, Sequence
-from contextlib import contextmanager
 from pathlib import Path
 
 from . import config as config_mod
-
-
-@contextmanager
-def atomic_path(path: str | Path, suffix: str | None = None):
-    """Yield a temporary path beside ``path``; rename it to ``path`` only on success.
-
-    A writer killed outright (SIGKILL) leaves its temporary file, which nothing else would ever
-    remove: the next writer of the same output removes such leftovers first (one job writes an
-    output at a time; Snakemake's lock sees to that).
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    for stale in path.parent.glob(f".{glob.escape(path.name)}.*"):
-        stale.unlink(missing_ok=True)
-    fd, tmp = tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.name}.", suffix=suffix or path.suffix
-    )
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        # mkstemp creates the file private (0600); outputs are ordinary files.
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+from .store import atomic_path
 
 
 def _cmd_validate(args: argparse.Namespace, cfg: dict) -> None:
@@ -66,52 +38,13 @@ def _cmd_measure(args: argparse.Namespace, cfg: dict) -> None:
         store.save_npz(tmp, **measure.measurements(scn, cfg))
 
 
-def tracker_params(cfg: dict, variant: str) -> tuple[str, dict]:
-    """The method and parameters of a variant: the trackers section with its overrides."""
-    if variant not in cfg["variants"]:
-        raise config_mod.ConfigError(
-            "variants", f"no variant named {variant!r}; defined: {sorted(cfg['variants'])}"
-        )
-    spec = dict(cfg["variants"][variant])
-    method = spec.pop("method")
-    return method, {**cfg["trackers"], **spec}
-
-
 def _cmd_tune(args: argparse.Namespace, cfg: dict) -> None:
-    from . import evaluate, measure, scenario, store
+    from . import experiment, measure, scenario, store
 
     scn = scenario.load(args.scenario, cfg["scenario"])
-    data = measure.measurements(scn, cfg, held_out=True)
-    method, params = tracker_params(cfg, cfg["tuning"]["variant"])
-    params = {k: v for k, v in params.items() if v != "tuned"}
-    rows = evaluate.tune_process_noise(data, cfg, method, params)
+    rows = experiment.tune(cfg, measure.measurements(scn, cfg, held_out=True))
     with atomic_path(args.out) as tmp:
         store.save_csv(tmp, rows)
-
-
-def tuned_process_noise(path: str) -> float:
-    """The q chosen by the tuning stage (``data/tuning.csv``)."""
-    from . import report
-
-    return next(float(r["process_noise"]) for r in report.read_csv(path) if r["chosen"] == "1")
-
-
-def run_variant(cfg: dict, variant: str, z, tuning: str | None = None):
-    """Run one variant on measurements ``z`` with the config's tracker seed: (method, result).
-
-    ``tuning`` is the tuning stage's CSV, needed by a variant whose process noise is "tuned".
-    """
-    from . import measure, trackers
-
-    method, params = tracker_params(cfg, variant)
-    if params.get("process_noise") == "tuned":
-        if not tuning:
-            raise config_mod.ConfigError(
-                f"variants.{variant}.process_noise", "'tuned' needs the tuning stage's file"
-            )
-        params["process_noise"] = tuned_process_noise(tuning)
-    _, seed = measure.streams(int(cfg["seed"]))
-    return method, trackers.track(z, float(cfg["scenario"]["h"]), method, seed=seed, **params)
 
 
 def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
@@ -119,11 +52,11 @@ def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
 
     import numpy as np
 
-    from . import store
+    from . import experiment, store
 
     data = store.load_npz(args.measurements)
     start = time.process_time()
-    method, res = run_variant(cfg, args.variant, data["z"], args.tuning)
+    method, res = experiment.run_variant(cfg, args.variant, data["z"], args.tuning)
     cpu = time.process_time() - start
     out = {"predicted": res.predicted, "filtered": res.filtered.astype(np.float32)}
     if res.params is not None:
@@ -144,27 +77,20 @@ def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
 def _cmd_metrics(args: argparse.Namespace, cfg: dict) -> None:
     import numpy as np
 
-    from . import evaluate, report, store
+    from . import evaluate, experiment, report, store
 
     data = store.load_npz(args.measurements)
     t, truth = data["t"], data["truth"]
-    per_run, bands = {}, {}
-    for path in args.tracks:
-        variant = Path(path).stem
-        errors = evaluate.tracking_errors(truth, store.load_npz(path)["predicted"])
-        per_run[variant] = evaluate.run_indicators(errors, t, cfg)
-        if variant in ("rls_pf", "kalman"):
-            for axis in ("azimuth", "elevation"):
-                rmse = per_run[variant][axis]["rmse"]
-                for key, value in evaluate.error_bands(errors[axis], rmse).items():
-                    bands[f"{variant}_{axis}_{key}"] = np.asarray(value)
+    predictions = {Path(p).stem: store.load_npz(p)["predicted"] for p in args.tracks}
+    per_run, errors = experiment.evaluate(truth, t, predictions, cfg)
+    bands = {}
+    for variant in ("rls_pf", "kalman"):
+        for axis in ("azimuth", "elevation"):
+            rmse = per_run[variant][axis]["rmse"]
+            for key, value in evaluate.error_bands(errors[variant][axis], rmse).items():
+                bands[f"{variant}_{axis}_{key}"] = np.asarray(value)
     summary = evaluate.summarise(per_run, cfg)
-    h = float(cfg["scenario"]["h"])
-    ratio_rows = [
-        row
-        for num, den in cfg["metrics"]["ratios"]
-        for row in evaluate.ratios(per_run, cfg, num, den, h)
-    ]
+    ratio_rows = experiment.ratio_rows(per_run, cfg, cfg["metrics"]["ratios"])
     tab1 = evaluate.tab1_rows(summary, report.paper_tab1(), cfg["metrics"]["tab1_axis"])
     runs = {
         f"{v}__{axis}__{ind}": vals
@@ -214,15 +140,24 @@ def _cmd_sweep_track(args: argparse.Namespace, cfg: dict) -> None:
         pcfg, data = _point_data(cfg, args.sweep, args.point)
     else:
         raise SystemExit("aptrack sweep-track: give --sweep and --point, or --fault")
-    _, res = run_variant(pcfg, args.variant, data["z"])
+    from . import experiment
+
+    _, res = experiment.run_variant(pcfg, args.variant, data["z"])
     with atomic_path(args.out) as tmp:
         store.save_npz(tmp, predicted=res.predicted)
+
+
+def _track_args(specs: list[str]) -> dict:
+    """``variant=path`` arguments to ``{variant: predicted}``."""
+    from . import store
+
+    return {v: store.load_npz(p)["predicted"] for v, p in (s.split("=", 1) for s in specs)}
 
 
 def _cmd_sweep(args: argparse.Namespace, cfg: dict) -> None:
     import json
 
-    from . import evaluate, store
+    from . import evaluate, experiment, store
 
     pcfg, data = _point_data(cfg, args.sweep, args.point)
     extra = {
@@ -230,17 +165,10 @@ def _cmd_sweep(args: argparse.Namespace, cfg: dict) -> None:
         "point": args.point,
         "setting": json.dumps(cfg["sweeps"]["points"][args.sweep][args.point], sort_keys=True),
     }
-    per_run = {}
-    for spec in args.tracks:
-        variant, path = spec.split("=", 1)
-        errors = evaluate.tracking_errors(data["truth"], store.load_npz(path)["predicted"])
-        per_run[variant] = evaluate.run_indicators(errors, data["t"], pcfg)
-    h = float(pcfg["scenario"]["h"])
+    per_run, _ = experiment.evaluate(data["truth"], data["t"], _track_args(args.tracks), pcfg)
     rows = evaluate.summarise(per_run, pcfg, extra)
     first, *rest = cfg["sweeps"]["variants"]
-    ratio_rows = [
-        r for other in rest for r in evaluate.ratios(per_run, pcfg, other, first, h, extra)
-    ]
+    ratio_rows = experiment.ratio_rows(per_run, pcfg, [(o, first) for o in rest], extra)
     with atomic_path(args.indicators) as tmp:
         store.save_csv(tmp, rows)
     with atomic_path(args.ratios) as tmp:
@@ -252,7 +180,7 @@ def _cmd_fault(args: argparse.Namespace, cfg: dict) -> None:
 
     import numpy as np
 
-    from . import evaluate, measure, store
+    from . import evaluate, experiment, measure, store
 
     pcfg, data = _fault_data(cfg, args.fault)
     faults = cfg["faults"]["scenarios"][args.fault]
@@ -263,26 +191,15 @@ def _cmd_fault(args: argparse.Namespace, cfg: dict) -> None:
     }
     t, truth = data["t"], data["truth"]
     gap = measure.gap_end(pcfg, t)
-    per_run = {}
-    for spec in args.tracks:
-        variant, path = spec.split("=", 1)
-        predicted = store.load_npz(path)["predicted"]
+    predictions = _track_args(args.tracks)
+    for variant, predicted in predictions.items():
         bad = int(np.count_nonzero(~np.isfinite(predicted)))
         # The log says it; the indicators carry it (NaN propagates into margin and RMSE).
         print(f"{args.fault} / {variant}: {bad} non-finite predictions of {predicted.size}")
-        errors = evaluate.tracking_errors(truth, predicted)
-        per_run[variant] = evaluate.run_indicators(errors, t, pcfg)
-        if gap is not None:
-            for axis, err in errors.items():
-                per_run[variant][axis].update(evaluate.reacquisition(err, t, pcfg, gap))
+    per_run, _ = experiment.evaluate(truth, t, predictions, pcfg, gap)
     indicators = evaluate.INDICATORS + (evaluate.REACQUISITION if gap is not None else ())
     rows = evaluate.summarise(per_run, pcfg, extra, indicators)
-    h = float(pcfg["scenario"]["h"])
-    ratio_rows = [
-        r
-        for num, den in cfg["faults"]["ratios"]
-        for r in evaluate.ratios(per_run, pcfg, num, den, h, extra)
-    ]
+    ratio_rows = experiment.ratio_rows(per_run, pcfg, cfg["faults"]["ratios"], extra)
     with atomic_path(args.indicators) as tmp:
         store.save_csv(tmp, rows)
     with atomic_path(args.ratios) as tmp:
@@ -292,15 +209,15 @@ def _cmd_fault(args: argparse.Namespace, cfg: dict) -> None:
 def _cmd_collect(args: argparse.Namespace, cfg: dict) -> None:
     import json
 
-    from . import report, store
+    from . import store
 
     for main, parts, out in (
         (args.main_indicators, args.sweep_indicators, args.indicators),
         (args.main_ratios, args.sweep_ratios, args.ratios),
     ):
-        rows = [{"sweep": "main", "point": 0, "setting": "{}", **r} for r in report.read_csv(main)]
+        rows = [{"sweep": "main", "point": 0, "setting": "{}", **r} for r in store.read_csv(main)]
         for path in parts:
-            rows += report.read_csv(path)
+            rows += store.read_csv(path)
         # One column per swept setting (DESIGN.md), blank where a row does not override it.
         keys = sorted({k for r in rows for k in json.loads(r["setting"])})
         for r in rows:
@@ -342,8 +259,16 @@ def _cmd_report(args: argparse.Namespace, cfg: dict) -> None:
     report.render(args.notebook, args.out, config_path=args.config, ipynb=args.ipynb)
 
 
+def _cmd_schema(args: argparse.Namespace, cfg: dict | None) -> None:
+    path = Path(args.out) if args.out else config_mod.TRACKERS_SCHEMA
+    with atomic_path(path) as tmp:
+        tmp.write_text(config_mod.trackers_schema_text())
+    print(f"{path}: written from the tracker registry")
+
+
 COMMANDS: dict[str, tuple[Callable, str]] = {
     "validate": (_cmd_validate, "check a config file and print its hash"),
+    "schema": (_cmd_schema, "write config/trackers.schema.yaml from the tracker registry"),
     "scenario": (_cmd_scenario, "sample the paper's maneuver (Sec. 3) to CSV"),
     "measure": (_cmd_measure, "add each Monte Carlo run's sensor noise to the true angles"),
     "tune": (_cmd_tune, "choose the tuned baseline's process noise on held-out runs"),
@@ -364,6 +289,7 @@ _PNG = {"required": True, "help": "PNG to write (the SVG goes beside it)"}
 #: Each subcommand's arguments besides --config: (flag, argparse keywords).
 ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
     "validate": [],
+    "schema": [("--out", {"help": "file to write (default: config/trackers.schema.yaml)"})],
     "scenario": [("--out", {**_REQ, "help": "CSV to write"})],
     "measure": [
         ("--scenario", {**_REQ, "help": "scenario CSV"}),
@@ -435,7 +361,8 @@ def parser() -> argparse.ArgumentParser:
         s.add_argument(
             "--config",
             default=os.environ.get("APTRACK_CONFIG", str(config_mod.DEFAULT_CONFIG)),
-            help="config YAML (default: $APTRACK_CONFIG, else config/config.yaml)",
+            help="config YAML, or several joined by the path separator, each merged over the "
+            "ones before (default: $APTRACK_CONFIG, else config/config.yaml)",
         )
         for flag, kwargs in ARGUMENTS[name]:
             s.add_argument(flag, **kwargs)
@@ -445,6 +372,10 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one subcommand; return the exit status (2 on a config error)."""
     args = parser().parse_args(argv)
+    if args.command == "schema":
+        # Needs no config: it writes the part of the schema every config is checked against.
+        _cmd_schema(args, None)
+        return 0
     try:
         cfg = config_mod.load(args.config)
     except config_mod.ConfigError as err:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import re
 from collections.abc import Mapping
 from functools import cache
@@ -27,6 +28,8 @@ import yaml
 REPO = Path(__file__).resolve().parents[2]
 DEFAULT_CONFIG = REPO / "config" / "config.yaml"
 SCHEMA = REPO / "config" / "schema.yaml"
+#: The trackers' part of the schema, generated from the registry (``python -m aptrack schema``).
+TRACKERS_SCHEMA = REPO / "config" / "trackers.schema.yaml"
 
 
 class ConfigError(ValueError):
@@ -60,6 +63,31 @@ def schema() -> dict:
     """The JSON Schema of the config, read from ``config/schema.yaml``."""
     with open(SCHEMA) as fh:
         return yaml.safe_load(fh)
+
+
+@cache
+def _validator() -> jsonschema.Draft202012Validator:
+    """The schema's validator, its references into the trackers' file resolved."""
+    from referencing import Registry, Resource
+
+    with open(TRACKERS_SCHEMA) as fh:
+        trackers_part = Resource.from_contents(yaml.safe_load(fh))
+    registry = Registry().with_resource(TRACKERS_SCHEMA.resolve().as_uri(), trackers_part)
+    root = {**schema(), "$id": SCHEMA.resolve().as_uri()}
+    return jsonschema.Draft202012Validator(root, registry=registry)
+
+
+def trackers_schema_text() -> str:
+    """The text of ``config/trackers.schema.yaml`` as the tracker registry declares it."""
+    from . import trackers
+
+    header = (
+        "# Generated from the tracker registry (aptrack.trackers) by `python -m aptrack schema`;\n"
+        "# do not edit: declare a tracker's options in its module (a test checks this file).\n"
+    )
+    return header + yaml.safe_dump(
+        trackers.schema_fragment(), sort_keys=False, width=100, default_flow_style=None
+    )
 
 
 def _schema_error(err: jsonschema.exceptions.ValidationError) -> ConfigError:
@@ -101,7 +129,7 @@ def validate(cfg: Any) -> dict:
     if not isinstance(cfg, Mapping):
         raise ConfigError("<root>", f"expected a mapping of keys, got {type(cfg).__name__}")
     _check_finite(cfg)
-    validator = jsonschema.Draft202012Validator(schema())
+    validator = _validator()
     plain = {k: v for k, v in cfg.items() if k != "_sweep_point"}
     err = jsonschema.exceptions.best_match(validator.iter_errors(plain))
     if err is not None:
@@ -129,6 +157,8 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
         (f"variants.{name}", v) for name, v in cfg["variants"].items()
     ]:
         _check_bounds(cfg, where, params)
+    for name, spec in cfg["variants"].items():
+        _check_declared(f"variants.{name}", spec)
     if cfg["tuning"]["variant"] not in cfg["variants"]:
         raise ConfigError("tuning.variant", f"{cfg['tuning']['variant']!r} is not a variant")
     if cfg["trackers"]["process_noise"] == "tuned":
@@ -162,6 +192,20 @@ def _check_bounds(cfg: Mapping[str, Any], where: str, params: Mapping[str, Any])
             f"upper bound {upper} 1/s times h = {h} s exceeds 1: the model would grow "
             "by more than e per step and overflow",
         )
+
+
+def _check_declared(where: str, spec: Mapping[str, Any]) -> None:
+    """A variant sets only options its tracker declares (the shared ones and its own)."""
+    from . import trackers
+
+    declared = trackers.entry(spec["method"]).all_options()
+    for key in spec:
+        if key != "method" and key not in declared:
+            raise ConfigError(
+                f"{where}.{key}",
+                f"not an option of tracker {spec['method']!r} (its options: "
+                f"{', '.join(sorted(declared))})",
+            )
 
 
 def _check_fault_models(cfg: Mapping[str, Any], where: str, faults: Mapping[str, Any]) -> None:
@@ -210,6 +254,7 @@ def _check_faults(cfg: Mapping[str, Any]) -> None:
         where = f"faults.variants.{name}"
         if "method" not in spec:
             raise ConfigError(where, f"{name!r} is not a defined variant, so it needs a method")
+        _check_declared(where, spec)
         if spec.get("process_noise") == "tuned":
             raise ConfigError(
                 f"{where}.process_noise", "'tuned' is not available under the fault scenarios"
@@ -302,24 +347,8 @@ def _check_sweeps(cfg: Mapping[str, Any]) -> None:
                 raise ConfigError(where, f"{err.key}: {err.problem}") from None
 
 
-def load(path: str | Path = DEFAULT_CONFIG) -> dict:
-    """Read and validate a config file.
-
-    Parameters
-    ----------
-    path
-        A YAML file laid out as ``config/config.yaml``.
-
-    Returns
-    -------
-    dict
-        The validated config.
-
-    Raises
-    ------
-    ConfigError
-        If the file is missing, empty, not YAML, or not a valid config.
-    """
+def _read(path: str | Path) -> dict:
+    """Parse one config file (not yet validated)."""
     path = Path(path)
     name = str(path)
     try:
@@ -335,6 +364,66 @@ def load(path: str | Path = DEFAULT_CONFIG) -> dict:
         raise ConfigError(name, f"YAML syntax error{where}: {problem}") from None
     if cfg is None:
         raise ConfigError(name, "the file is empty")
+    return cfg
+
+
+def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict:
+    """``over`` merged into a copy of ``base`` as Snakemake merges config files.
+
+    Mappings are merged key by key, recursively; any other value (a list included) replaces.
+    """
+    out = json.loads(json.dumps(base))
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = merge(out[key], value)
+        else:
+            out[key] = json.loads(json.dumps(value))
+    return out
+
+
+def split_paths(spec: str | Path) -> list[Path]:
+    """The files of a config spec: one path, or several joined by ``os.pathsep``."""
+    return [Path(p) for p in str(spec).split(os.pathsep) if p]
+
+
+def describe_paths(spec: str | Path) -> str:
+    """The files of a config spec for a reader: relative to the repository where inside it."""
+    names = []
+    for p in split_paths(spec):
+        try:
+            names.append(str(p.resolve().relative_to(REPO)))
+        except ValueError:
+            names.append(p.name)
+    return " merged with ".join(names)
+
+
+def load(*paths: str | Path) -> dict:
+    """Read and validate a config file, or several merged in order.
+
+    Parameters
+    ----------
+    *paths
+        YAML files laid out as ``config/config.yaml`` (default: that file). With several, each
+        is merged over the ones before it (:func:`merge`, as ``snakemake --configfile`` does
+        over the workflow's default); a single argument may join several with ``os.pathsep``.
+
+    Returns
+    -------
+    dict
+        The validated config.
+
+    Raises
+    ------
+    ConfigError
+        If a file is missing, empty, not YAML, or the result is not a valid config.
+    """
+    files = [f for p in (paths or (DEFAULT_CONFIG,)) for f in split_paths(p)]
+    cfg = _read(files[0])
+    for f in files[1:]:
+        over = _read(f)
+        if not isinstance(over, Mapping) or not isinstance(cfg, Mapping):
+            raise ConfigError(str(f), "expected a mapping of keys")
+        cfg = merge(cfg, over)
     return validate(cfg)
 
 
@@ -403,8 +492,9 @@ def open_choices(cfg: Mapping[str, Any], path: str | Path = DEFAULT_CONFIG) -> l
         Rows with ``key``, ``value`` (YAML flow style) and ``reason``.
     """
     why = reasons(DEFAULT_CONFIG)
-    if Path(path).resolve() != DEFAULT_CONFIG.resolve():
-        why.update(reasons(path))
+    for each in split_paths(path):
+        if each.resolve() != DEFAULT_CONFIG.resolve():
+            why.update(reasons(each))
     rows = []
     for key, reason in why.items():
         try:

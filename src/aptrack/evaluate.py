@@ -302,30 +302,3 @@ def errors_in_variables(z: np.ndarray, truth: np.ndarray, h: float) -> dict[str,
     v = identify.weighted_least_squares(clean_phi.reshape(-1), clean_lam.reshape(-1, 2), 1.0)
     out["clean_a"], out["clean_b"] = float(v[0]), float(v[1])
     return out
-
-
-def tune_process_noise(
-    data: Mapping[str, np.ndarray], cfg: Mapping[str, Any], method: str, params: dict
-) -> list[dict[str, Any]]:
-    """The tracker-blind tuning rule of ``kalman_tuned``: RMSE of each grid q on held-out runs.
-
-    Every q of ``tuning.process_noise_grid`` runs ``method`` on the held-out measurements
-    (``data``: ``t``, ``truth``, ``z``); the rows give the mean ``metrics.tab1_axis`` RMSE over
-    runs (mrad) and mark the q with the smallest as ``chosen``. No Tab. 1 run and no other
-    tracker enters the choice.
-    """
-    from . import trackers
-
-    axis = cfg["metrics"]["tab1_axis"]
-    rows = []
-    for q in cfg["tuning"]["process_noise_grid"]:
-        res = trackers.track(
-            data["z"], float(cfg["scenario"]["h"]), method, **{**params, "process_noise": q}
-        )
-        err = tracking_errors(data["truth"], res.predicted)
-        ind = run_indicators({axis: err[axis]}, data["t"], cfg)[axis]
-        rows.append({"process_noise": float(q), "rmse_mrad": float(np.mean(ind["rmse"]) * 1e3)})
-    best = min(range(len(rows)), key=lambda i: rows[i]["rmse_mrad"])
-    for i, row in enumerate(rows):
-        row["chosen"] = int(i == best)
-    return rows

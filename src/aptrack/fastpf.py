@@ -677,60 +677,346 @@ def sfc64_state(gen: np.random.Generator) -> np.ndarray:
     return np.array(state["state"]["state"], dtype=np.uint64)
 
 
+# The kernel's options, passed as two arrays so that every entry point takes the same few
+# arguments (indices into ``fp``, float options, and ``ip``, integer flags).
+F_NOISE_SCALE, F_SIGMA, F_DF, F_THRESHOLD, F_REG, F_FORGET, F_MAXCOV, F_GATE = range(8)
+F_A_LO, F_A_HI, F_B_LO, F_B_HI, F_H = range(8, 13)
+N_FP = 13
+I_LIKELIHOOD, I_SCHEME, I_ACTIVE, I_IV, I_FEED_FILTERED = range(5)
+N_IP = 5
+# Per-run scalars of the filter's state (``st``): the weights' sum, the last prediction and its
+# predictive variance (for the identification's gate), the a whose transition ``tr`` holds, and
+# the (a, b) the last prediction used.
+S_WSUM, S_PRED, S_SPREAD, S_A_PREV, S_USED_A, S_USED_B = range(6)
+N_ST = 6
+
+
+def options(opts: dict, h: float, max_cov: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """The kernel's (fp, ip) option arrays from a tracker's resolved options."""
+    q = opts["process_noise"] if opts["pf_process_noise"] is None else opts["pf_process_noise"]
+    a_lo, a_hi = opts["a_bounds"] if opts["a_bounds"] is not None else (-np.inf, np.inf)
+    b_lo, b_hi = opts["b_bounds"] if opts["b_bounds"] is not None else (-np.inf, np.inf)
+    fp = np.empty(N_FP)
+    fp[F_NOISE_SCALE] = np.sqrt(q / h)
+    fp[F_SIGMA] = opts["meas_std"]
+    fp[F_DF] = opts["likelihood_df"]
+    fp[F_THRESHOLD] = opts["resample_threshold"]
+    fp[F_REG] = opts["regularisation"]
+    fp[F_FORGET] = opts["forgetting"]
+    fp[F_MAXCOV] = -1.0 if max_cov is None else max_cov  # -1: no guard
+    fp[F_GATE] = np.inf if opts["identify_gate"] is None else opts["identify_gate"]
+    fp[F_A_LO], fp[F_A_HI], fp[F_B_LO], fp[F_B_HI] = a_lo, a_hi, b_lo, b_hi
+    fp[F_H] = h
+    ip = np.zeros(N_IP, dtype=np.int64)
+    ip[I_LIKELIHOOD] = LIKELIHOOD_CODES[opts["likelihood"]]
+    ip[I_SCHEME] = SCHEME_CODES[opts["resampling"]]
+    ip[I_IV] = opts["estimator"] == "iv"
+    ip[I_FEED_FILTERED] = opts["identify_from"] == "filtered"
+    return fp, ip
+
+
+@njit(cache=True, error_model="numpy")
+def _bounded(theta: np.ndarray, P: np.ndarray, active: bool, fp: np.ndarray) -> tuple[float, float]:
+    """The (a, b) in use, bounded as trackers' _Identifier.params."""
+    a = theta[0]
+    b = theta[1]
+    if active:
+        a_lo, a_hi = fp[F_A_LO], fp[F_A_HI]
+        if a < a_lo or a > a_hi:
+            clipped = min(max(a, a_lo), a_hi)
+            b = b + P[0, 1] / P[0, 0] * (clipped - a)
+            a = clipped
+        b = min(max(b, fp[F_B_LO]), fp[F_B_HI])
+    return a, b
+
+
+@njit(cache=True, error_model="numpy")
+def _predict_one(
+    first: bool,
+    xa: np.ndarray,
+    w: np.ndarray,
+    st: np.ndarray,
+    theta: np.ndarray,
+    P: np.ndarray,
+    tr: np.ndarray,
+    noise_state: np.ndarray,
+    e: np.ndarray,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    coef: np.ndarray,
+) -> float:
+    """One run's prediction into the next frame (the hand-over frame when ``first``).
+
+    Eq. (2) on every particle with the bounded (a, b); returns the predicted angle (eq. 13
+    before the update). The hand-over frame moves nothing but draws its (unused) noise row,
+    as every frame does, so that a run's stream does not depend on where it was handed over.
+    """
+    N = xa.shape[1]
+    sigma = fp[F_SIGMA]
+    a, b = _bounded(theta, P, ip[I_ACTIVE] != 0, fp)
+    st[S_USED_A] = a
+    st[S_USED_B] = b
+    if a != st[S_A_PREV]:
+        _transition(a, fp[F_H], coef, tr)
+        st[S_A_PREV] = a
+    normals(noise_state, e, N)
+    if first:
+        acc, acc2 = _dot(w, xa[0])
+    else:
+        acc, acc2 = _propagate(xa, e, fp[F_NOISE_SCALE], tr, b, w)
+    wsum = st[S_WSUM]
+    pred = acc / wsum
+    st[S_PRED] = pred
+    # Predictive variance of the measurement, for the identification's validation gate.
+    st[S_SPREAD] = max(acc2 / wsum - pred * pred, 0.0) + sigma * sigma
+    return pred
+
+
+@njit(cache=True, error_model="numpy")
+def _update_one(
+    zk: float,
+    X: np.ndarray,
+    cur: int,
+    W: np.ndarray,
+    wc: int,
+    st: np.ndarray,
+    m: np.ndarray,
+    theta: np.ndarray,
+    P: np.ndarray,
+    window: np.ndarray,
+    uniform_state: np.ndarray,
+    jitter_state: np.ndarray,
+    counts: np.ndarray,
+    ll: np.ndarray,
+    e: np.ndarray,
+    cdf: np.ndarray,
+    idx: np.ndarray,
+    u: np.ndarray,
+    cov: np.ndarray,
+    L: np.ndarray,
+    fp: np.ndarray,
+    ip: np.ndarray,
+) -> tuple[int, int]:
+    """One run's measurement update, resampling and identification feed.
+
+    ``X`` (2, 3, N) and ``W`` (2, N) are double buffers, ``cur`` and ``wc`` the current halves
+    (returned, updated). The posterior mean goes to ``m``; ``counts`` holds the run's
+    resampling events and underflow fallbacks.
+    """
+    N = X.shape[2]
+    xa = X[cur]
+    w = W[wc]
+    w_new = W[1 - wc]
+    sigma = fp[F_SIGMA]
+    likelihood = ip[I_LIKELIHOOD]
+    df = fp[F_DF]
+    student_odd = likelihood == 1 and df == math.floor(df) and int(df) % 2 == 1 and df < 100
+    wsum = st[S_WSUM]
+    if math.isfinite(zk):
+        if likelihood == 0:
+            _reweight_gaussian(w_new, w, 1.0 / wsum, xa[0], zk, sigma)
+        elif student_odd:
+            _reweight_student_odd(w_new, w, 1.0 / wsum, xa[0], zk, sigma, df)
+        else:
+            peak = _log_likelihood(xa[0], zk, sigma, likelihood, df, w, ll)
+            if peak > -np.inf:
+                _reweight(w_new, w, 1.0 / wsum, ll, peak)
+            else:
+                w_new[:] = 0.0  # the fallback below applies the recovery rule
+        total, s0, s1, s2, sq = _moments(xa, w_new)
+        if likelihood == 0 and not (total > _TINY and math.isfinite(total)):
+            # Every particle beyond ~38 sigma (a lost track, an outlier): shift by the
+            # largest likelihood, still vectorised.
+            counts[1] += 1
+            _reweight_gaussian_shifted(w_new, w, 1.0 / wsum, xa[0], zk, sigma)
+            total, s0, s1, s2, sq = _moments(xa, w_new)
+        if not (total > _TINY and math.isfinite(total)):
+            # The linear weights underflowed (or came close) where log-weights would not:
+            # redo this update in logs, as particle.log_likelihood_update does, with its
+            # recovery rule (every likelihood zero: uniform weights).
+            counts[1] += likelihood != 0  # a Gaussian update was counted above
+            _log_likelihood(xa[0], zk, sigma, likelihood, df, w, ll)
+            top = -np.inf
+            for j in range(N):
+                ll[j] = math.log(w[j]) + ll[j] if w[j] > 0.0 else -np.inf
+                top = max(top, ll[j])
+            for j in range(N):
+                w_new[j] = math.exp(ll[j] - top) if top > -np.inf else 1.0 / N
+            total, s0, s1, s2, sq = _moments(xa, w_new)
+        wc = 1 - wc
+        w = W[wc]
+    else:
+        total, s0, s1, s2, sq = _moments(xa, w)
+    st[S_WSUM] = total
+    inv = 1.0 / total
+    m[0] = s0 * inv
+    m[1] = s1 * inv
+    m[2] = s2 * inv
+    # ESS = 1 / sum (w / total)^2.
+    threshold = fp[F_THRESHOLD]
+    if threshold >= 1.0 or total * (total / sq) < threshold * N:
+        counts[0] += 1
+        for j in range(N):
+            w[j] = w[j] * inv  # the schemes take normalised weights
+        c = 0.0
+        regularisation = fp[F_REG]
+        if regularisation > 0.0:
+            _weighted_cov(xa, w, m, cov)
+            floor = 1e-30 + 1e-12 * (cov[0, 0] + cov[1, 1] + cov[2, 2])
+            for p in range(3):
+                cov[p, p] += floor
+            _cholesky3(cov, L)
+            h_opt = (4.0 / (N * 5.0)) ** (1.0 / 7.0)
+            c = regularisation * h_opt
+        scheme = ip[I_SCHEME]
+        uniforms(uniform_state, u, 1 if scheme == 0 else N)
+        _resample(scheme, w, u, cdf, idx)
+        if regularisation > 0.0:
+            normals(jitter_state, e, 3 * N)
+        else:
+            e[:] = 0.0
+        _gather_jitter(xa, X[1 - cur], idx, e, L, c)
+        cur = 1 - cur
+        w[:] = 1.0 / N
+        st[S_WSUM] = 1.0
+    if ip[I_ACTIVE] != 0:
+        if ip[I_FEED_FILTERED] != 0:
+            fed = m[0]
+        elif abs(zk - st[S_PRED]) <= fp[F_GATE] * math.sqrt(st[S_SPREAD]):
+            fed = zk
+        else:
+            fed = np.nan
+        for i in range(11):
+            window[i] = window[i + 1]
+        window[11] = fed
+        h = fp[F_H]
+        scale = 1.0 / (8.0 * h**3)
+        forgetting, max_cov = fp[F_FORGET], fp[F_MAXCOV]
+        phi, l1, l2 = _row(window, h, 6)
+        if ip[I_IV] != 0:
+            _, y1, y2 = _row(window, h, 0)
+            _iv_update(
+                theta, P, phi * scale, l1 * scale, l2 * scale, y1 * scale, y2 * scale,
+                forgetting, max_cov,
+            )
+        else:
+            _rls_update(theta, P, phi * scale, l1 * scale, l2 * scale, forgetting, max_cov)
+    return cur, wc
+
+
+class State:
+    """The compiled PF's state over S runs, as arrays the kernels update in place.
+
+    ``X`` (S, 2, 3, N) particles (structure of arrays, so that the particle loops vectorise)
+    and ``W`` (S, 2, N) unnormalised weights, each a double buffer whose current half is
+    ``cur`` / ``wc``; weights are kept with their sum (``st``), so that the normalisation is
+    folded into the next update's product instead of costing a pass of its own. ``theta``,
+    ``P``, ``window``: each run's identification; ``rng`` (S, 3, 4): the SFC64 states of its
+    process-noise, resampling and jitter streams; ``counts`` (S, 2): resampling events and
+    underflow fallbacks. The work arrays are shared by the runs (one run is stepped at a time).
+    """
+
+    def __init__(self, S: int, N: int, theta0: np.ndarray, p0: np.ndarray, rng: np.ndarray):
+        self.X = np.zeros((S, 2, 3, N))
+        self.W = np.full((S, 2, N), 1.0 / N)
+        self.cur = np.zeros(S, dtype=np.int64)
+        self.wc = np.zeros(S, dtype=np.int64)
+        self.st = np.zeros((S, N_ST))
+        self.st[:, S_WSUM] = 1.0
+        self.st[:, S_A_PREV] = np.nan
+        self.m = np.full((S, 3), np.nan)
+        self.theta = np.array(np.broadcast_to(theta0, (S, 2)), dtype=float)
+        self.P = np.array(np.broadcast_to(p0, (S, 2, 2)), dtype=float)
+        self.window = np.full((S, 12), np.nan)
+        self.tr = np.empty((S, 7))
+        self.rng = rng
+        self.counts = np.zeros((S, 2), dtype=np.int64)
+        self.ll = np.empty(N)
+        self.e = np.empty(3 * N)
+        self.cdf = np.empty(N)
+        self.idx = np.empty(N, dtype=np.int64)
+        self.u = np.empty(N)
+        self.cov = np.empty((3, 3))
+        self.L = np.zeros((3, 3))
+
+    def predict(self, runs, first, fp, ip, coef, out):
+        """Eq. (2) into the next frame for the runs flagged in ``runs``; angles into ``out``."""
+        step_predict(
+            runs, first, self.X, self.cur, self.W, self.wc, self.st, self.theta, self.P,
+            self.tr, self.rng, self.e, fp, ip, coef, out,
+        )
+
+    def update(self, runs, z, fp, ip):
+        """The measurement update of the runs flagged in ``runs`` (z NaN: coast)."""
+        step_update(
+            runs, z, self.X, self.cur, self.W, self.wc, self.st, self.m, self.theta, self.P,
+            self.window, self.rng, self.counts, self.ll, self.e, self.cdf, self.idx, self.u,
+            self.cov, self.L, fp, ip,
+        )
+
+
+@njit(cache=True, error_model="numpy")
+def step_predict(runs, first, X, cur, W, wc, st, theta, P, tr, rng, e, fp, ip, coef, out):
+    """One frame's prediction of every flagged run (:func:`_predict_one`)."""
+    for s in range(X.shape[0]):
+        if runs[s]:
+            out[s] = _predict_one(
+                first[s], X[s, cur[s]], W[s, wc[s]], st[s], theta[s], P[s], tr[s], rng[s, 0],
+                e, fp, ip, coef,
+            )
+
+
+@njit(cache=True, error_model="numpy")
+def step_update(
+    runs, z, X, cur, W, wc, st, m, theta, P, window, rng, counts, ll, e, cdf, idx, u, cov, L,
+    fp, ip,
+):
+    """One frame's update of every flagged run (:func:`_update_one`)."""
+    for s in range(X.shape[0]):
+        if runs[s]:
+            cur[s], wc[s] = _update_one(
+                z[s], X[s], cur[s], W[s], wc[s], st[s], m[s], theta[s], P[s], window[s],
+                rng[s, 1], rng[s, 2], counts[s], ll, e, cdf, idx, u, cov, L, fp, ip,
+            )
+
+
 @njit(cache=True, error_model="numpy")
 def run(
     z: np.ndarray,
-    h: float,
     x: np.ndarray,
-    noise_state: np.ndarray,
-    uniform_state: np.ndarray,
-    jitter_state: np.ndarray,
-    noise_scale: float,
-    sigma: float,
-    likelihood: int,
-    df: float,
-    scheme: int,
-    threshold: float,
-    regularisation: float,
-    active: bool,
-    fixed_a: float,
-    fixed_b: float,
-    rls_prior: np.ndarray,
-    rls_p0: np.ndarray,
-    forgetting: float,
-    max_cov: float,
-    iv: bool,
-    feed_filtered: bool,
-    gate: float,
-    a_lo: float,
-    a_hi: float,
-    b_lo: float,
-    b_hi: float,
+    rng: np.ndarray,
+    theta0: np.ndarray,
+    p0: np.ndarray,
+    fp: np.ndarray,
+    ip: np.ndarray,
     coef: np.ndarray,
     predicted: np.ndarray,
     filtered: np.ndarray,
     used: np.ndarray,
 ) -> tuple[int, int]:
-    """One run of ``rls_pf``.
+    """One run of ``rls_pf`` over a whole series: the per-frame steps in one compiled loop.
 
     Fills predicted (T,), filtered (T, 3) and used (T, 2); returns the number of resampling
-    events and of weight updates redone because the plain linear update underflowed (shifted
-    by the largest likelihood, or in logs).
-
-    ``x`` (N, 3) holds the prior particles (it is not modified); the three states are those of
-    the run's SFC64 streams (see :func:`sfc64_state`), advanced in place. Bounds that are absent
-    are passed as -inf / inf. Work arrays are allocated once per run; nothing grows with T.
+    events and of weight updates redone because the plain linear update underflowed. ``x``
+    (N, 3) holds the prior particles' offsets from the hand-over mean (0, 0, 0), which is
+    added at the run's first finite measurement; ``rng`` (3, 4) the SFC64 states of the run's
+    process-noise, resampling and jitter streams, advanced in place. Before the hand-over the
+    run has no estimate (NaN) and draws nothing. Work arrays are allocated once per run;
+    nothing grows with T.
     """
     T = z.shape[0]
     N = x.shape[0]
-    # Structure of arrays, so that the particle loops vectorise.
-    xa = np.ascontiguousarray(x.T)
-    xs = np.empty_like(xa)
-    # Weights are kept unnormalised, with their sum: the normalisation is folded into the
-    # next update's product instead of costing a pass of its own.
-    w = np.full(N, 1.0 / N)
-    w_new = np.empty(N)
-    wsum = 1.0
+    X = np.empty((2, 3, N))
+    W = np.full((2, N), 1.0 / N)
+    st = np.zeros(N_ST)
+    st[S_WSUM] = 1.0
+    st[S_A_PREV] = np.nan
+    m = np.empty(3)
+    tr = np.empty(7)
+    theta = theta0.copy()
+    P = p0.copy()
+    window = np.full(12, np.nan)
+    counts = np.zeros(2, dtype=np.int64)
     ll = np.empty(N)
     e = np.empty(3 * N)
     cdf = np.empty(N)
@@ -738,127 +1024,34 @@ def run(
     u = np.empty(N)
     cov = np.empty((3, 3))
     L = np.zeros((3, 3))
-    m = np.empty(3)
-    tr = np.empty(7)
-    theta = rls_prior.copy() if active else np.array([fixed_a, fixed_b])
-    P = rls_p0.copy()
-    window = np.full(12, np.nan)
-    scale = 1.0 / (8.0 * h**3)
-    n_uniforms = 1 if scheme == 0 else N
-    student_odd = likelihood == 1 and df == math.floor(df) and int(df) % 2 == 1 and df < 100
-    always = threshold >= 1.0
-    h_opt = (4.0 / (N * 5.0)) ** (1.0 / 7.0)
-    a_prev = np.nan
-    resamples = 0
-    fallbacks = 0
+    cur = 0
+    wc = 0
+    start = T
     for k in range(T):
-        # (a, b) in use, bounded as _Identifier.params.
-        a = theta[0]
-        b = theta[1]
-        if active:
-            if a < a_lo or a > a_hi:
-                clipped = min(max(a, a_lo), a_hi)
-                b = b + P[0, 1] / P[0, 0] * (clipped - a)
-                a = clipped
-            b = min(max(b, b_lo), b_hi)
-        used[k, 0] = a
-        used[k, 1] = b
-        if a != a_prev:
-            _transition(a, h, coef, tr)
-            a_prev = a
-        # The reference draws the process noise in blocks from step 0 (that row unused).
-        normals(noise_state, e, N)
-        if k == 0:
-            acc, acc2 = _dot(w, xa[0])
-        else:
-            acc, acc2 = _propagate(xa, e, noise_scale, tr, b, w)
-        pred = acc / wsum
-        predicted[k] = pred
-        # Predictive variance of the measurement, for the identification's validation gate.
-        spread = max(acc2 / wsum - pred * pred, 0.0) + sigma * sigma
-        zk = z[k]
-        if math.isfinite(zk):
-            if likelihood == 0:
-                _reweight_gaussian(w_new, w, 1.0 / wsum, xa[0], zk, sigma)
-            elif student_odd:
-                _reweight_student_odd(w_new, w, 1.0 / wsum, xa[0], zk, sigma, df)
-            else:
-                peak = _log_likelihood(xa[0], zk, sigma, likelihood, df, w, ll)
-                if peak > -np.inf:
-                    _reweight(w_new, w, 1.0 / wsum, ll, peak)
-                else:
-                    w_new[:] = 0.0  # the fallback below applies the recovery rule
-            total, s0, s1, s2, sq = _moments(xa, w_new)
-            if likelihood == 0 and not (total > _TINY and math.isfinite(total)):
-                # Every particle beyond ~38 sigma (a lost track, an outlier): shift by the
-                # largest likelihood, still vectorised.
-                fallbacks += 1
-                _reweight_gaussian_shifted(w_new, w, 1.0 / wsum, xa[0], zk, sigma)
-                total, s0, s1, s2, sq = _moments(xa, w_new)
-            if not (total > _TINY and math.isfinite(total)):
-                # The linear weights underflowed (or came close) where log-weights would not:
-                # redo this update in logs, as particle.log_likelihood_update does, with its
-                # recovery rule (every likelihood zero: uniform weights).
-                fallbacks += likelihood != 0  # a Gaussian update was counted above
-                _log_likelihood(xa[0], zk, sigma, likelihood, df, w, ll)
-                top = -np.inf
-                for j in range(N):
-                    ll[j] = math.log(w[j]) + ll[j] if w[j] > 0.0 else -np.inf
-                    top = max(top, ll[j])
-                for j in range(N):
-                    w_new[j] = math.exp(ll[j] - top) if top > -np.inf else 1.0 / N
-                total, s0, s1, s2, sq = _moments(xa, w_new)
-            w, w_new = w_new, w
-        else:
-            total, s0, s1, s2, sq = _moments(xa, w)
-        wsum = total
-        inv = 1.0 / total
-        m[0] = s0 * inv
-        m[1] = s1 * inv
-        m[2] = s2 * inv
+        if math.isfinite(z[k]):
+            start = k
+            break
+    a0, b0 = _bounded(theta, P, ip[I_ACTIVE] != 0, fp)
+    for k in range(start):
+        predicted[k] = np.nan
+        filtered[k, :] = np.nan
+        used[k, 0] = a0
+        used[k, 1] = b0
+    for j in range(N):
+        X[0, 0, j] = z[start] + x[j, 0] if start < T else x[j, 0]
+        X[0, 1, j] = x[j, 1]
+        X[0, 2, j] = x[j, 2]
+    for k in range(start, T):
+        predicted[k] = _predict_one(
+            k == start, X[cur], W[wc], st, theta, P, tr, rng[0], e, fp, ip, coef
+        )
+        used[k, 0] = st[S_USED_A]
+        used[k, 1] = st[S_USED_B]
+        cur, wc = _update_one(
+            z[k], X, cur, W, wc, st, m, theta, P, window, rng[1], rng[2], counts, ll, e, cdf,
+            idx, u, cov, L, fp, ip,
+        )
         filtered[k, 0] = m[0]
         filtered[k, 1] = m[1]
         filtered[k, 2] = m[2]
-        # ESS = 1 / sum (w / total)^2.
-        if always or total * (total / sq) < threshold * N:
-            resamples += 1
-            for j in range(N):
-                w[j] = w[j] * inv  # the schemes take normalised weights
-            c = 0.0
-            if regularisation > 0.0:
-                _weighted_cov(xa, w, m, cov)
-                floor = 1e-30 + 1e-12 * (cov[0, 0] + cov[1, 1] + cov[2, 2])
-                for p in range(3):
-                    cov[p, p] += floor
-                _cholesky3(cov, L)
-                c = regularisation * h_opt
-            uniforms(uniform_state, u, n_uniforms)
-            _resample(scheme, w, u, cdf, idx)
-            if regularisation > 0.0:
-                normals(jitter_state, e, 3 * N)
-            else:
-                e[:] = 0.0
-            _gather_jitter(xa, xs, idx, e, L, c)
-            xa, xs = xs, xa
-            w[:] = 1.0 / N
-            wsum = 1.0
-        if active:
-            if feed_filtered:
-                fed = m[0]
-            elif abs(zk - pred) <= gate * math.sqrt(spread):
-                fed = zk
-            else:
-                fed = np.nan
-            for i in range(11):
-                window[i] = window[i + 1]
-            window[11] = fed
-            phi, l1, l2 = _row(window, h, 6)
-            if iv:
-                _, y1, y2 = _row(window, h, 0)
-                _iv_update(
-                    theta, P, phi * scale, l1 * scale, l2 * scale, y1 * scale, y2 * scale,
-                    forgetting, max_cov,
-                )
-            else:
-                _rls_update(theta, P, phi * scale, l1 * scale, l2 * scale, forgetting, max_cov)
-    return resamples, fallbacks
+    return counts[0], counts[1]

@@ -49,13 +49,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .rng import Seed, run_seeds
 from .scenario import Scenario
 
 AXES = ("azimuth", "elevation")
 #: The fault models, in the order they are applied; each draws from its own grandchild stream.
 FAULT_KINDS = ("student_t", "outliers", "dropout", "blackout")
 
-Seed = int | np.random.SeedSequence | np.random.Generator
 
 
 def streams(seed: int) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
@@ -78,22 +78,10 @@ def fault_stream(seed: int, held_out: bool = False) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed).spawn(5)[4 if held_out else 3]
 
 
-def _run_seeds(seed: Seed, runs: int) -> list[np.random.SeedSequence]:
-    """Run i's seed: the i-th child of ``seed`` (a copy is spawned from: spawn is stateful)."""
-    if isinstance(seed, np.random.Generator):
-        root = seed.bit_generator.seed_seq
-        root = np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key)
-    elif isinstance(seed, np.random.SeedSequence):
-        root = np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key)
-    else:
-        root = np.random.SeedSequence(seed)
-    return root.spawn(runs)
-
-
 def _kind_rngs(seed: Seed, runs: int, kind: str) -> list[np.random.Generator]:
     """One generator per run for one fault kind: the kind's child of each run's seed."""
     j = FAULT_KINDS.index(kind)
-    return [np.random.default_rng(s.spawn(len(FAULT_KINDS))[j]) for s in _run_seeds(seed, runs)]
+    return [np.random.default_rng(s.spawn(len(FAULT_KINDS))[j]) for s in run_seeds(seed, runs)]
 
 
 def student_t_scale(sigma: float, df: float, match: str = "std") -> float:

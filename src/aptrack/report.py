@@ -8,7 +8,6 @@ exports it with nbconvert, images embedded, so the HTML opens offline.
 
 from __future__ import annotations
 
-import csv
 import html
 import os
 import platform
@@ -20,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from . import config as config_mod
+from .store import read_csv
 
 PAPER_TAB1 = config_mod.REPO / "data" / "paper" / "tab1.csv"
 PACKAGES = (
@@ -39,12 +39,6 @@ PACKAGES = (
 def config_path() -> Path:
     """The config the report describes: ``$APTRACK_CONFIG``, else the default."""
     return Path(os.environ.get("APTRACK_CONFIG", config_mod.DEFAULT_CONFIG))
-
-
-def read_csv(path: str | Path) -> list[dict[str, str]]:
-    """Rows of a CSV file as dicts of strings."""
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
 
 
 def paper_tab1(path: str | Path = PAPER_TAB1) -> list[dict[str, str]]:
@@ -101,7 +95,7 @@ def provenance(cfg: Mapping[str, Any], path: str | Path) -> list[dict[str, str]]
     rows = [
         {"item": "git commit", "value": commit},
         {"item": "uncommitted changes to tracked files", "value": dirty},
-        {"item": "config file", "value": str(path)},
+        {"item": "config file", "value": config_mod.describe_paths(path)},
         {"item": "config sha256 (canonical JSON)", "value": config_mod.config_hash(cfg)},
         {"item": "Python", "value": f"{sys.version.split()[0]} ({platform.platform()})"},
     ]
@@ -142,11 +136,13 @@ def render(
     from nbclient import NotebookClient
     from nbconvert import HTMLExporter
 
-    from .cli import atomic_path
+    from .store import atomic_path
 
     nb = jupytext.read(notebook)
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python", "language": "python"}
-    os.environ["APTRACK_CONFIG"] = str(Path(config_path).resolve())
+    os.environ["APTRACK_CONFIG"] = os.pathsep.join(
+        str(p.resolve()) for p in config_mod.split_paths(config_path)
+    )
     # The kernel is this interpreter, so the report runs on the pipeline's own environment.
     client = NotebookClient(
         nb,

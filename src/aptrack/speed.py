@@ -59,7 +59,7 @@ def cost_table(
     ``ns_per_particle_step``. A last row times ``rls_pf`` on the numpy reference engine (one
     series only), for scale.
     """
-    from .cli import tracker_params
+    from .experiment import variant_spec as tracker_params
 
     h = float(cfg["scenario"]["h"])
     rows = []

@@ -1,14 +1,22 @@
-"""Data files of the pipeline: ``.npz`` archives that are byte-identical from run to run.
+"""All file I/O of the pipeline: atomic writes, byte-stable ``.npz`` archives and CSV.
 
 ``numpy.savez`` stamps each member of the zip archive with the current time, so two runs of the
 same computation would differ in their bytes. :func:`save_npz` writes the same ``.npy`` members
 with a fixed timestamp, uncompressed, in sorted order; ``numpy.load`` reads them as usual.
+Every output is written to a temporary name beside it and renamed into place
+(:func:`atomic_path`), so an interrupted stage leaves no partial file behind.
 """
 
 from __future__ import annotations
 
+import csv
+import glob
 import io
+import os
+import tempfile
 import zipfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -45,8 +53,6 @@ def load_npz(path: str | Path) -> dict[str, np.ndarray]:
 
 def save_csv(path: str | Path, rows: list[dict], columns: list[str] | None = None) -> None:
     """Write dict rows as CSV; floats with 10 significant digits, so reruns give the same bytes."""
-    import csv
-
     columns = columns or list(rows[0])
     with open(path, "w", newline="") as fh:
         writer = csv.writer(fh, lineterminator="\n")
@@ -58,3 +64,35 @@ def save_csv(path: str | Path, rows: list[dict], columns: list[str] | None = Non
                     for v in (row[c] for c in columns)
                 ]
             )
+
+
+def read_csv(path: str | Path) -> list[dict[str, str]]:
+    """Read a CSV file written by :func:`save_csv` into dict rows (values as strings)."""
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@contextmanager
+def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it to ``path`` only on success.
+
+    A writer killed outright (SIGKILL) leaves its temporary file, which nothing else would ever
+    remove: the next writer of the same output removes such leftovers first (one job writes an
+    output at a time; Snakemake's lock sees to that).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    for stale in path.parent.glob(f".{glob.escape(path.name)}.*"):
+        stale.unlink(missing_ok=True)
+    fd, tmp = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.name}.", suffix=suffix or path.suffix
+    )
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        # mkstemp creates the file private (0600); outputs are ordinary files.
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)

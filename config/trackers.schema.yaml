@@ -1,0 +1,84 @@
+# Generated from the tracker registry (aptrack.trackers) by `python -m aptrack schema`;
+# do not edit: declare a tracker's options in its module (a test checks this file).
+$schema: https://json-schema.org/draft/2020-12/schema
+$defs:
+  method:
+    enum: [rls_pf, kalman, rls_kf]
+  tracker_params:
+    type: object
+    properties:
+      a_bounds:
+        type: array
+        items: {type: number}
+        minItems: 2
+        maxItems: 2
+      alpha: {type: number, exclusiveMinimum: 0}
+      b_bounds:
+        oneOf:
+        - {type: 'null'}
+        - type: array
+          items: {type: number}
+          minItems: 2
+          maxItems: 2
+      estimator:
+        enum: [ls, iv]
+      fixed_params:
+        oneOf:
+        - {type: 'null'}
+        - type: array
+          items: {type: number}
+          minItems: 2
+          maxItems: 2
+      forgetting: {type: number, exclusiveMinimum: 0, maximum: 1}
+      identify_from:
+        enum: [measurements, filtered]
+      identify_gate:
+        oneOf:
+        - {type: 'null'}
+        - {type: number, exclusiveMinimum: 0}
+      kalman_params:
+        type: array
+        items: {type: number}
+        minItems: 2
+        maxItems: 2
+      likelihood:
+        enum: [gaussian, student_t]
+      likelihood_df: {type: number, exclusiveMinimum: 0}
+      meas_std: {type: number, exclusiveMinimum: 0}
+      n_particles: {type: integer, minimum: 1, maximum: 10000000}
+      pf_process_noise:
+        oneOf:
+        - {type: 'null'}
+        - {type: number, minimum: 0}
+      prior_std:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 3
+        maxItems: 3
+      process_noise:
+        oneOf:
+        - {type: number, minimum: 0}
+        - {const: tuned}
+      process_noise_model:
+        enum: [held, exact]
+      regularisation: {type: number, minimum: 0, maximum: 10}
+      resample_threshold: {type: number, exclusiveMinimum: 0, maximum: 1}
+      resampling:
+        enum: [systematic, stratified, residual, multinomial]
+      rls_prior:
+        type: array
+        items: {type: number}
+        minItems: 2
+        maxItems: 2
+      rls_prior_std:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 2
+        maxItems: 2
+      rls_windup_factor: {type: number, exclusiveMinimum: 0}
+  trackers_section:
+    $ref: '#/$defs/tracker_params'
+    required: [a_bounds, alpha, b_bounds, estimator, fixed_params, forgetting, identify_from, identify_gate,
+      kalman_params, likelihood, likelihood_df, meas_std, n_particles, pf_process_noise, prior_std, process_noise,
+      process_noise_model, regularisation, resample_threshold, resampling, rls_prior, rls_prior_std, rls_windup_factor]
+    unevaluatedProperties: false

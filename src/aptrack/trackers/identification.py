@@ -1,0 +1,170 @@
+"""The paper's coupling (Sec. 2, Fig. 1): (a, b) identified online and handed to a filter.
+
+The regressor rows of eq. (5)-(6) are built from the last six samples of either the raw
+measurements (``identify_from: measurements``, the paper's literal reading) or the filter's own
+posterior-mean angles (``filtered``). A row that would use a missing sample is skipped; before the
+first row (a, b) hold their prior ``rls_prior``. A measurement farther than ``identify_gate``
+predictive standard deviations from the filter's prediction (sqrt(prediction variance +
+meas_std^2)) is not fed to the identification (it is treated as missing there; the filter itself
+still weighs it): a validation gate, so that one gross outlier cannot throw (a, b) off for the
+forgetting factor's whole memory. Rows are divided by 8 h^3 (which leaves eq. (10)'s solution
+unchanged) so that the RLS works on x''' = a x'' + b in units of rad/s^3, well scaled at any h.
+``estimator: ls`` is the paper's weighted least squares (recursive, with forgetting); ``iv``
+replaces it by instrumental variables whose instrument is the regressor six samples earlier
+(disjoint from the current stencil), which removes the errors-in-variables bias of raw samples in
+principle, at the cost of variance. The (a, b) in use are bounded (``a_bounds``, ``b_bounds``): a
+is clipped into its interval before it sets the transition, and b moved to its best value given
+that a.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import identify
+from .base import Option, _nullable, _pair, _positive
+
+#: The identification's options, declared by every tracker that identifies (a, b).
+OPTIONS = (
+    Option(
+        "forgetting",
+        0.99,
+        {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
+        "",
+        "forgetting factor r of eq. (9)",
+    ),
+    Option("alpha", 1.0, _positive(), "", "alpha of eq. (9); cancels out of eq. (10)"),
+    Option(
+        "identify_from",
+        "measurements",
+        {"enum": ["measurements", "filtered"]},
+        "",
+        "what feeds eq. (5)-(6): raw measurements or the filter's estimates",
+    ),
+    Option(
+        "estimator",
+        "ls",
+        {"enum": ["ls", "iv"]},
+        "",
+        "weighted least squares (the paper's) or instrumental variables",
+    ),
+    Option("rls_prior", (0.0, 0.0), _pair(), "1/s, rad/s^3", "(a, b) before identification"),
+    Option(
+        "rls_prior_std",
+        (1.0, 0.01),
+        {"type": "array", "items": _positive(), "minItems": 2, "maxItems": 2},
+        "1/s, rad/s^3",
+        "prior std of (a, b), setting the RLS prior covariance",
+    ),
+    Option(
+        "rls_windup_factor",
+        1.0,
+        _positive(),
+        "",
+        "wind-up guard: RLS covariance eigenvalues capped at this times the prior's largest",
+    ),
+    Option("a_bounds", (-20.0, 0.0), _pair(), "1/s", "the a that may set the transition"),
+    Option("b_bounds", None, _nullable(_pair()), "rad/s^3", "bounds on b; null: none"),
+    Option(
+        "fixed_params",
+        None,
+        _nullable(_pair()),
+        "1/s, rad/s^3",
+        "(a, b) with identification switched off; null: identify",
+    ),
+    Option(
+        "identify_gate",
+        10.0,
+        _nullable(_positive()),
+        "predictive std",
+        "validation gate of the identification's feed; null: feed everything",
+    ),
+)
+
+
+class Identifier:
+    """Eq. (5)-(6) rows from the feed, eq. (10) by RLS, in lockstep with a filter over S runs."""
+
+    def __init__(self, S: int, h: float, opts: dict[str, Any], active: bool):
+        self.h = h
+        self.active = active
+        # Six samples make a row; the IV instrument is the row's lambda six samples earlier.
+        self.window = np.full((S, 12), np.nan)
+        self.iv = opts["estimator"] == "iv"
+        prior_cov = rls_prior_cov(opts["rls_prior_std"], opts["meas_std"], h)
+        estimator = identify.ForgettingIV if self.iv else identify.ForgettingRLS
+        self.rls = estimator(
+            opts["forgetting"],
+            prior=opts["rls_prior"],
+            prior_cov=prior_cov,
+            # The guard caps every eigenvalue of P at this multiple of the prior's largest.
+            max_cov=opts["rls_windup_factor"] * float(np.max(np.diag(prior_cov))),
+            shape=(S,),
+        )
+        fixed = opts["fixed_params"]
+        base = opts["rls_prior"] if active else fixed
+        self.theta = np.broadcast_to(np.asarray(base, dtype=float), (S, 2)).copy()
+        self.a_bounds = opts["a_bounds"]
+        self.b_bounds = opts["b_bounds"]
+        self.scale = 1.0 / (8.0 * h**3)
+
+    def feed(self, sample: NDArray[np.float64]) -> None:
+        """Take in the newest feed sample of every run and update (a, b)."""
+        if not self.active:
+            return
+        self.window = np.roll(self.window, -1, axis=1)
+        self.window[:, -1] = sample
+        phi, lam = identify.regressor_row(self.window[:, 6:], self.h)
+        # Rows that use a missing sample are NaN and skipped by the RLS.
+        if self.iv:
+            _, zeta = identify.regressor_row(self.window[:, :6], self.h)
+            self.theta = self.rls.update(phi * self.scale, lam * self.scale, zeta * self.scale)
+        else:
+            self.theta = self.rls.update(phi * self.scale, lam * self.scale)
+
+    def params(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The (a, b) that set the next transition, within the bounds.
+
+        Where the estimate of a lies outside ``a_bounds``, a is put on the bound and b moved to
+        the best b given that a: the RLS cost is the quadratic (v - theta)^T P^-1 (v - theta), so
+        b = theta_b + (P_ab / P_aa) (a - theta_a). Clipping a alone would keep a b fitted
+        together with the rejected a. (With instrumental variables P is not a covariance and the
+        same correction is only an approximation.)
+        """
+        a, b = self.theta[:, 0], self.theta[:, 1]
+        if self.active and self.a_bounds is not None:
+            clipped = np.clip(a, *self.a_bounds)
+            P = self.rls.P
+            b = b + P[:, 0, 1] / P[:, 0, 0] * (clipped - a)
+            a = clipped
+        if self.active and self.b_bounds is not None:
+            b = np.clip(b, *self.b_bounds)
+        return a, b
+
+
+def rls_prior_cov(prior_std: Sequence[float], meas_std: float, h: float) -> NDArray:
+    """The RLS prior covariance P0 in the units of its rows, from a prior std of (a, b).
+
+    RLS's P is the parameter covariance divided by the residual variance. With rows divided by
+    8 h^3, the residual of a row built from raw samples with white noise of std ``meas_std`` has
+    variance 118 meas_std^2 / (8 h^3)^2 (the Phi stencil's gain on white noise is sqrt(118)), so
+    a prior std (s_a, s_b) of (a, b) is P0 = diag(s_a^2, s_b^2) / that variance.
+    """
+    residual_var = 118.0 * meas_std**2 / (8.0 * h**3) ** 2
+    return np.diag(np.asarray(prior_std, dtype=float) ** 2) / residual_var
+
+
+def identifier(S: int, h: float, opts: dict[str, Any], fixed: Sequence[float] | None = None):
+    """The identifier of a tracker: active unless ``fixed_params`` (or ``fixed``) is given.
+
+    ``fixed`` is the (a, b) of a tracker that never identifies (``kalman``'s
+    ``kalman_params``); its options then need no identification keys.
+    """
+    if fixed is not None:
+        base = {o.name: o.default for o in OPTIONS}
+        return Identifier(S, h, {**base, **opts, "fixed_params": fixed}, active=False)
+    return Identifier(S, h, opts, active=opts["fixed_params"] is None)

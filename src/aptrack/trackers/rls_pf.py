@@ -1,0 +1,433 @@
+"""The paper's tracker, ``rls_pf``: identified (a, b) driving a bootstrap particle filter.
+
+Each step the identified (a, b) (:mod:`.identification`, eq. 5-10) set the particle filter's
+transition, eq. (2): x(k+1) = F(a) x(k) + g(a) (b + e_k), e_k ~ N(0, q/h) (n(t) held over the
+step, one normal draw per particle-step); the weights are the measurement likelihood (bootstrap
+proposal, so eq. (11) reduces to w ∝ w p(z|x)); resampling when the effective sample size falls
+below ``resample_threshold`` N (eq. 12), followed by a regularisation jitter; the estimate is the
+weighted mean (eq. 13).
+
+Engines: ``numba`` (:mod:`aptrack.fastpf`, the compiled kernel, a few ns per particle-step) or
+``numpy`` (the vectorised reference it is tested against: same streams, same draws, outputs
+equal to rounding). Both step frame by frame; for a whole series the numba engine runs each run
+through the same per-frame kernel functions in one compiled loop (:func:`_series_numba`), which
+saves the per-frame call from Python.
+
+Random numbers: each run's seed spawns four SFC64 streams: the prior particles (N x 3 normals,
+scaled at the hand-over), the process noise (N normals at every frame, the hand-over frame's
+unused), the resampling uniforms (at each resampling event: one for systematic resampling, N
+for the other schemes) and the regularisation jitter (N x 3 normals per event).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import particle
+from . import identification
+from .base import (
+    Entry,
+    Filter,
+    Option,
+    TrackResult,
+    gate,
+    linear_extrapolate,
+    prior,
+    transition,
+)
+
+LIKELIHOODS = ("gaussian", "student_t")
+
+PF_OPTIONS = (
+    Option(
+        "n_particles",
+        1000,
+        {"type": "integer", "minimum": 1, "maximum": 10_000_000},
+        "",
+        "particles of the PF",
+    ),
+    Option(
+        "resampling",
+        "systematic",
+        {"enum": ["systematic", "stratified", "residual", "multinomial"]},
+        "",
+        "resampling scheme",
+    ),
+    Option(
+        "resample_threshold",
+        0.5,
+        {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
+        "fraction of N",
+        "resample when ESS < this times N",
+    ),
+    Option(
+        "regularisation",
+        1.0,
+        {"type": "number", "minimum": 0, "maximum": 10},
+        "optimal bandwidths",
+        "Gaussian-kernel jitter after each resampling; 0: none",
+    ),
+    Option(
+        "likelihood",
+        "gaussian",
+        {"enum": list(LIKELIHOODS)},
+        "",
+        "the measurement likelihood: the sensor's Gaussian or a robust Student-t",
+    ),
+    Option(
+        "likelihood_df",
+        3.0,
+        {"type": "number", "exclusiveMinimum": 0},
+        "",
+        "degrees of freedom of the Student-t likelihood",
+    ),
+    Option(
+        "pf_process_noise",
+        None,
+        {"oneOf": [{"type": "null"}, {"type": "number", "minimum": 0}]},
+        "rad^2/s^5",
+        "the PF's own process noise PSD; null: process_noise",
+    ),
+)
+
+
+def log_likelihood(
+    residual: ArrayLike, sigma: float, kind: str = "gaussian", df: float = 3.0
+) -> NDArray[np.float64]:
+    """The PF's log-likelihood log p(z | x), up to a constant, of the residual r = z - x_angle.
+
+    ``"gaussian"``: -r^2 / (2 sigma^2), the sensor model. ``"student_t"``: the Student-t density
+    with ``df`` degrees of freedom and scale sigma, -(df + 1)/2 log(1 + r^2 / (df sigma^2)): its
+    tails fall like |r|^-(df + 1) instead of exp(-r^2), so one outlier cannot put all the weight
+    on the particles nearest to it. An absurd residual overflows to -inf for every particle: the
+    weights then recover to uniform (particle.normalise_log_weights) and the PF coasts.
+    """
+    d = np.asarray(residual, dtype=float) / sigma
+    with np.errstate(over="ignore"):
+        if kind == "gaussian":
+            return -0.5 * d**2
+        if kind == "student_t":
+            return -0.5 * (df + 1.0) * np.log1p(d**2 / df)
+    raise ValueError(f"likelihood must be one of {LIKELIHOODS}, got {kind!r}")
+
+
+def process_noise(opts: dict[str, Any]) -> float:
+    """The PF's process-noise PSD: its own, or the shared ``process_noise``."""
+    return opts["process_noise"] if opts["pf_process_noise"] is None else opts["pf_process_noise"]
+
+
+class _PFBase(Filter):
+    """What both engines share: the streams, the prior offsets and the identification."""
+
+    def __init__(self, h: float, seeds: list, opts: dict[str, Any]):
+        super().__init__(h, len(seeds))
+        S, N = self.runs, int(opts["n_particles"])
+        self.opts, self.N = opts, N
+        # SFC64: numpy's fastest bit generator (PractRand-clean), simple enough for the compiled
+        # kernel to run inline on the same state (aptrack.fastpf).
+        self.streams = [
+            [np.random.Generator(np.random.SFC64(s)) for s in ss.spawn(4)] for ss in seeds
+        ]
+        # The prior's offsets from its mean, drawn now, centred at the hand-over: the same
+        # numbers (and operations) as mean + chol e.
+        _, cov0 = prior(np.zeros(S), opts["prior_std"])
+        chol = np.linalg.cholesky(cov0)
+        self._offsets = np.einsum(
+            "sij,snj->sni", chol, np.stack([g[0].standard_normal((N, 3)) for g in self.streams])
+        )
+        self.ident = identification.identifier(S, self.h, opts)
+        a, b = self.ident.params()
+        self._used = np.stack([a, b], axis=-1)
+
+    def _prior_particles(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> NDArray:
+        mean0 = np.zeros((self.runs, 3))
+        mean0[:, 0] = np.where(new, z, 0.0)
+        return mean0[:, None, :] + self._offsets
+
+    def _extrapolate(self, dt: float) -> NDArray[np.float64]:
+        a, b = self.ident.params()
+        return linear_extrapolate(self._mean(), a, b, dt)
+
+
+class NumpyPF(_PFBase):
+    """``rls_pf`` in vectorised numpy over runs: the reference engine."""
+
+    def __init__(self, h: float, seeds: list, opts: dict[str, Any]):
+        super().__init__(h, seeds, opts)
+        S, N = self.runs, self.N
+        # Runs not handed over yet hold zeros (never NaN, which the weight update refuses); their
+        # outputs are masked to NaN.
+        self.x = np.zeros((S, N, 3))
+        self.logw = np.full((S, N), -np.log(N))
+        self.m = np.full((S, 3), np.nan)
+        self.spread = np.zeros(S)
+        self.resamples = np.zeros(S, dtype=np.int64)
+        self.noise_scale = np.sqrt(process_noise(opts) / self.h)
+        # Systematic resampling needs one uniform; the others one per particle.
+        self.n_uniforms = 1 if opts["resampling"] == "systematic" else N
+
+    def info(self) -> dict[str, Any]:
+        """Diagnostics: resampling events per run."""
+        return {"resamples": self.resamples.copy()}
+
+    def _moments(self, runs: NDArray[np.bool_]) -> None:
+        # logw is normalised at every point of the loop: the weights are its exponential.
+        w = np.exp(self.logw)
+        pred = np.einsum("sn,sn->s", w, self.x[..., 0])
+        spread = np.einsum("sn,sn->s", w, (self.x[..., 0] - pred[:, None]) ** 2)
+        self.prediction = np.where(runs, pred, self.prediction)
+        self.spread = np.where(runs, spread, self.spread)
+
+    def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
+        self.x = np.where(new[:, None, None], self._prior_particles(new, z), self.x)
+        for s in np.flatnonzero(new):
+            self.streams[s][1].standard_normal(self.N)  # the hand-over frame's unused row
+        self._moments(new)
+
+    def _predict(self) -> None:
+        a, b = self.ident.params()
+        self._used = np.stack([a, b], axis=-1)
+        live = self.live
+        e = np.zeros((self.runs, self.N))
+        for s in np.flatnonzero(live):
+            e[s] = self.streams[s][1].standard_normal(self.N)
+        F, u, g, _ = transition(a, b, self.h, 0.0)
+        x = _propagate(self.x, F, u, g, e * self.noise_scale)
+        self.x = np.where(live[:, None, None], x, self.x)
+        self._moments(live)
+        self.prediction = np.where(live, self.prediction, np.nan)
+
+    def _update(self, z: NDArray[np.float64]) -> None:
+        opts, live = self.opts, self.live
+        sigma = float(opts["meas_std"])
+        seen = np.isfinite(z) & live
+        if seen.any():
+            loglik = log_likelihood(
+                np.where(seen, z, 0.0)[:, None] - self.x[..., 0],
+                sigma,
+                opts["likelihood"],
+                opts["likelihood_df"],
+            )
+            self.logw = np.where(
+                seen[:, None], particle.log_likelihood_update(self.logw, loglik), self.logw
+            )
+        w = np.exp(self.logw)
+        # A batched BLAS product: several times faster than the equivalent einsum here.
+        self.m = np.where(live[:, None], (w[:, None, :] @ self.x)[:, 0], np.nan)
+        x_before, logw_before = self.x, self.logw
+        threshold = opts["resample_threshold"]
+        N = self.N
+        due = (
+            np.ones(self.runs, dtype=bool)
+            if threshold >= 1.0
+            else particle.ess(self.logw) < (threshold * N)
+        )
+        due &= live
+        uniforms = np.zeros((self.runs, N))
+        for s in np.flatnonzero(due):
+            uniforms[s, : self.n_uniforms] = self.streams[s][2].random(self.n_uniforms)
+        x, logw, did = particle.resample_if_needed(
+            self.x, self.logw, uniforms, opts["resampling"], threshold
+        )
+        did &= due
+        self.x = np.where(did[:, None, None], x, self.x)
+        self.logw = np.where(did[:, None], logw, self.logw)
+        self.resamples += did
+        if opts["regularisation"] > 0 and did.any():
+            self.x = _regularise(
+                x_before,
+                logw_before,
+                self.x,
+                did,
+                opts["regularisation"],
+                [g[3] for g in self.streams],
+            )
+        if opts["identify_from"] == "measurements":
+            fed = gate(z, self.prediction, self.spread + sigma**2, opts["identify_gate"])
+        else:
+            fed = self.m[:, 0]
+        self.ident.feed(np.where(live, fed, np.nan))
+
+    def _mean(self) -> NDArray[np.float64]:
+        return self.m.copy()
+
+
+class NumbaPF(_PFBase):
+    """``rls_pf`` on the compiled kernel, all runs of one frame per call."""
+
+    def __init__(self, h: float, seeds: list, opts: dict[str, Any]):
+        from .. import fastpf
+
+        super().__init__(h, seeds, opts)
+        self._k = fastpf
+        self.fp, self.ip = _kernel_options(self.ident, opts, self.h)
+        rng = np.stack([[fastpf.sfc64_state(g) for g in gens[1:]] for gens in self.streams])
+        self.state = fastpf.State(self.runs, self.N, self.ident.theta, self.ident.rls.P[0], rng)
+        self._first = np.zeros(self.runs, dtype=bool)
+
+    def info(self) -> dict[str, Any]:
+        """Diagnostics: resampling events and underflow fallbacks per run."""
+        return {
+            "resamples": self.state.counts[:, 0].copy(),
+            "log_fallbacks": self.state.counts[:, 1].copy(),
+        }
+
+    def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
+        st = self.state
+        x = self._prior_particles(new, z)
+        for s in np.flatnonzero(new):
+            st.X[s, 0] = x[s].T
+            st.cur[s] = 0
+        self._step_predict(new, first=new)
+
+    def _step_predict(self, runs: NDArray[np.bool_], first: NDArray[np.bool_]) -> None:
+        out = self.prediction.copy()
+        self.state.predict(runs, first, self.fp, self.ip, self._k.PHI_COEFFICIENTS, out)
+        self.prediction = out
+
+    def _predict(self) -> None:
+        self._step_predict(self.live, self._first)
+        st = self.state
+        self._used = np.where(
+            self.live[:, None], st.st[:, [self._k.S_USED_A, self._k.S_USED_B]], self._used
+        )
+        self.prediction = np.where(self.live, self.prediction, np.nan)
+
+    def _update(self, z: NDArray[np.float64]) -> None:
+        self.state.update(self.live, np.ascontiguousarray(z), self.fp, self.ip)
+
+    def _mean(self) -> NDArray[np.float64]:
+        return np.where(self.live[:, None], self.state.m, np.nan)
+
+    def _extrapolate(self, dt: float) -> NDArray[np.float64]:
+        a, b = _bounded_params(self.state.theta, self.state.P, self.ident)
+        return linear_extrapolate(self._mean(), a, b, dt)
+
+
+def _bounded_params(theta: NDArray, P: NDArray, ident) -> tuple[NDArray, NDArray]:
+    """The kernel's (a, b) in use, bounded as :meth:`.identification.Identifier.params`."""
+    a, b = theta[:, 0], theta[:, 1]
+    if ident.active and ident.a_bounds is not None:
+        clipped = np.clip(a, *ident.a_bounds)
+        b = b + P[:, 0, 1] / P[:, 0, 0] * (clipped - a)
+        a = clipped
+    if ident.active and ident.b_bounds is not None:
+        b = np.clip(b, *ident.b_bounds)
+    return a, b
+
+
+def _kernel_options(ident, opts: dict[str, Any], h: float) -> tuple[NDArray, NDArray]:
+    from .. import fastpf
+
+    fp, ip = fastpf.options(opts, h, ident.rls.max_cov)
+    ip[fastpf.I_ACTIVE] = bool(ident.active)
+    return fp, ip
+
+
+def _series_numba(
+    z: NDArray[np.float64], h: float, seeds: list, opts: dict[str, Any], engine: str
+) -> TrackResult:
+    """A whole (S, T) series on the compiled kernel, one run at a time in one compiled loop."""
+    from .. import fastpf
+
+    pf = _PFBase(h, seeds, opts)
+    fp, ip = _kernel_options(pf.ident, opts, pf.h)
+    S, T = z.shape
+    predicted = np.empty((S, T))
+    filtered = np.empty((S, T, 3))
+    used = np.empty((S, T, 2))
+    counts = np.zeros((S, 2), dtype=np.int64)
+    p0 = np.ascontiguousarray(pf.ident.rls.P[0])
+    theta0 = np.ascontiguousarray(pf.ident.theta[0])
+    for s in range(S):
+        rng = np.stack([fastpf.sfc64_state(g) for g in pf.streams[s][1:]])
+        counts[s] = fastpf.run(
+            np.ascontiguousarray(z[s]),
+            np.ascontiguousarray(pf._offsets[s]),
+            rng,
+            theta0,
+            p0,
+            fp,
+            ip,
+            fastpf.PHI_COEFFICIENTS,
+            predicted[s],
+            filtered[s],
+            used[s],
+        )
+    info = {"resamples": counts[:, 0].copy(), "log_fallbacks": counts[:, 1].copy()}
+    return TrackResult(predicted, filtered, used, info)
+
+
+def _propagate(
+    x: NDArray[np.float64], F: NDArray, u: NDArray, g: NDArray, e: NDArray
+) -> NDArray[np.float64]:
+    """Eq. (2) discretized, per particle: F x + g (b + e), e the held jerk noise.
+
+    Written out on the three components because F is upper triangular with ones on the first
+    two diagonal entries; a general (S, 3, 3) x (S, N, 3) einsum costs several times as much.
+    """
+    x0, x1, x2 = x[..., 0], x[..., 1], x[..., 2]
+    out = np.empty_like(x)
+    col = (slice(None), None)
+    out[..., 0] = x0 + F[:, 0, 1][col] * x1 + F[:, 0, 2][col] * x2 + u[:, 0][col] + g[:, 0][col] * e
+    out[..., 1] = x1 + F[:, 1, 2][col] * x2 + u[:, 1][col] + g[:, 1][col] * e
+    out[..., 2] = F[:, 2, 2][col] * x2 + u[:, 2][col] + g[:, 2][col] * e
+    return out
+
+
+def _regularise(
+    x_before: NDArray[np.float64],
+    logw_before: NDArray[np.float64],
+    x: NDArray[np.float64],
+    runs: NDArray[np.bool_],
+    scale: float,
+    gens: list[np.random.Generator],
+) -> NDArray[np.float64]:
+    """The regularised PF's move after resampling: a Gaussian-kernel jitter.
+
+    Musso, Oudjane & Le Gland (2001); Arulampalam et al. (2002), Algorithm 6. Every resampled
+    particle gets ``scale * h_opt * L eps``, L the Cholesky factor of the weighted cloud's
+    covariance before resampling and h_opt = (4 / (N (d + 2)))^(1 / (d + 4)) the optimal
+    bandwidth of a Gaussian kernel.
+
+    Why: resampling leaves copies of a few particles, and a process noise as small as this
+    model's keeps the copies together, so the cloud collapses during the initial transient
+    (sample impoverishment) and the filter diverges. The bandwidth shrinks with N, so the filter
+    still converges to the exact answer as N grows. Only resampled runs are touched; each run
+    draws from its own stream, so batching does not change the numbers.
+    """
+    N, d = x.shape[-2], x.shape[-1]
+    h_opt = (4.0 / (N * (d + 2))) ** (1.0 / (d + 4))
+    sel = np.flatnonzero(runs)
+    cov = particle.weighted_cov(x_before[sel], logw_before[sel])
+    # A cloud collapsed in some direction has a singular covariance: a floor keeps it factorable.
+    floor = 1e-30 + 1e-12 * np.trace(cov, axis1=-2, axis2=-1)
+    L = np.linalg.cholesky(cov + floor[:, None, None] * np.eye(d))
+    x = x.copy()
+    for i, s in enumerate(sel):
+        x[s] += (scale * h_opt) * gens[s].standard_normal((N, d)) @ L[i].T
+    return x
+
+
+def _factory(h: float, seeds: list, opts: dict[str, Any], engine: str) -> Filter:
+    return NumbaPF(h, seeds, opts) if engine == "numba" else NumpyPF(h, seeds, opts)
+
+
+def _series(z, h, seeds, opts, engine) -> TrackResult | None:
+    return _series_numba(z, h, seeds, opts, engine) if engine == "numba" else None
+
+
+ENTRIES = (
+    Entry(
+        "rls_pf",
+        _factory,
+        ("numba", "numpy"),
+        (*identification.OPTIONS, *PF_OPTIONS),
+        "the paper's method: identified (a, b) driving a bootstrap particle filter",
+        series=_series,
+        identifies=True,
+    ),
+)
