@@ -15,6 +15,9 @@ data/). Single-core figures: the kernel runs one thread, and nothing else should
 (d) peak memory at T = 100 000 (N = 1 000, one run): tracemalloc's peak of numpy's allocations
     and the growth of the process's resident set, against the size of the outputs.
 (e) the compile cost: a fresh process with an empty numba cache, and one with the cache filled.
+(f) the compiled PF stepped frame by frame (``trackers.make``: predict() and update() over all
+    runs of a frame per call, as the closed loop drives it) beside the whole-series kernel
+    (``trackers.track``) on the same R = 100 x N = 1000 batch.
 
 (a), (b) and the N scaling run on the default scenario's azimuth with the default sensor noise,
 so the resampling rate is the pipeline's own; the T scaling and the memory on a smooth angle of
@@ -111,6 +114,19 @@ def per_particle_step(z: np.ndarray, h: float, n: int, repeats: int, **kw) -> fl
     return median_time(run, repeats) / (z.size * n)
 
 
+def stepped_per_particle_step(z: np.ndarray, h: float, n: int, repeats: int) -> float:
+    """The same filter as per_particle_step, driven frame by frame through trackers.make."""
+
+    def run() -> None:
+        f = trackers.make("rls_pf", h, runs=z.shape[0], seed=3, n_particles=n)
+        f.update(z[:, 0])
+        for k in range(1, z.shape[1]):
+            f.predict()
+            f.update(z[:, k])
+
+    return median_time(run, repeats) / (z.size * n)
+
+
 def fit_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     c1, c0 = np.polyfit(x, y, 1)
     return float(c0), float(c1)
@@ -192,6 +208,9 @@ def main(argv: list[str] | None = None) -> dict:
     ref = per_particle_step(zb[:10], h, 1000, 1, engine="numpy")
     results["b"] = {"runs": runs, "numba_ns": fast * 1e9, "numpy_reference_ns": ref * 1e9,
                     "speedup": ref / fast}
+    stepped = stepped_per_particle_step(zb, h, 1000, max(1, repeats // 2 + 1))
+    results["f"] = {"runs": runs, "whole_series_ns": fast * 1e9, "stepped_ns": stepped * 1e9,
+                    "ratio_stepped_over_whole": stepped / fast}
 
     # (c) scaling in N and in T.
     Ns = [100, 1000, 10000]
@@ -256,6 +275,10 @@ def report(r: dict) -> None:
           f"{r['d_small']['tracemalloc_peak_MB']:.2f} MB)")
     print(f"(e) import + first rls_pf call: cold cache {e['cold_s']:.1f} s, warm cache "
           f"{e['warm_s']:.2f} s (import + kalman only: {e['kalman_only_s']:.2f} s)")
+    f = r["f"]
+    print(f"(f) R = {f['runs']} x N = 1000 stepped frame by frame: {f['stepped_ns']:.2f} "
+          f"ns/particle-step against {f['whole_series_ns']:.2f} whole-series: ratio "
+          f"{f['ratio_stepped_over_whole']:.3f} (goal <= 10 ns for both)")
 
 
 if __name__ == "__main__":

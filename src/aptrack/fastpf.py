@@ -939,11 +939,15 @@ class State:
         self.cov = np.empty((3, 3))
         self.L = np.zeros((3, 3))
 
-    def predict(self, runs, first, fp, ip, coef, out):
-        """Eq. (2) into the next frame for the runs flagged in ``runs``; angles into ``out``."""
+    def predict(self, runs, first, fp, ip, coef, out, used):
+        """Eq. (2) into the next frame for the runs flagged in ``runs``.
+
+        Their predicted angles go to ``out`` and the (a, b) they used to ``used``; the other
+        runs' ``out`` is NaN (no estimate) and their ``used`` is left as it is.
+        """
         step_predict(
             runs, first, self.X, self.cur, self.W, self.wc, self.st, self.theta, self.P,
-            self.tr, self.rng, self.e, fp, ip, coef, out,
+            self.tr, self.rng, self.e, fp, ip, coef, out, used,
         )
 
     def update(self, runs, z, fp, ip):
@@ -956,7 +960,7 @@ class State:
 
 
 @njit(cache=True, error_model="numpy")
-def step_predict(runs, first, X, cur, W, wc, st, theta, P, tr, rng, e, fp, ip, coef, out):
+def step_predict(runs, first, X, cur, W, wc, st, theta, P, tr, rng, e, fp, ip, coef, out, used):
     """One frame's prediction of every flagged run (:func:`_predict_one`)."""
     for s in range(X.shape[0]):
         if runs[s]:
@@ -964,6 +968,10 @@ def step_predict(runs, first, X, cur, W, wc, st, theta, P, tr, rng, e, fp, ip, c
                 first[s], X[s, cur[s]], W[s, wc[s]], st[s], theta[s], P[s], tr[s], rng[s, 0],
                 e, fp, ip, coef,
             )
+            used[s, 0] = st[s, S_USED_A]
+            used[s, 1] = st[s, S_USED_B]
+        else:
+            out[s] = np.nan
 
 
 @njit(cache=True, error_model="numpy")

@@ -281,20 +281,18 @@ class NumbaPF(_PFBase):
         for s in np.flatnonzero(new):
             st.X[s, 0] = x[s].T
             st.cur[s] = 0
-        self._step_predict(new, first=new)
-
-    def _step_predict(self, runs: NDArray[np.bool_], first: NDArray[np.bool_]) -> None:
-        out = self.prediction.copy()
-        self.state.predict(runs, first, self.fp, self.ip, self._k.PHI_COEFFICIENTS, out)
-        self.prediction = out
+        # The hand-over frame's prediction (the prior mean); the (a, b) it reports are the
+        # prior's, which _used holds already.
+        out, used = self.prediction.copy(), self._used.copy()
+        st.predict(new, new, self.fp, self.ip, self._k.PHI_COEFFICIENTS, out, used)
+        self.prediction = np.where(new, out, self.prediction)
 
     def _predict(self) -> None:
-        self._step_predict(self.live, self._first)
-        st = self.state
-        self._used = np.where(
-            self.live[:, None], st.st[:, [self._k.S_USED_A, self._k.S_USED_B]], self._used
+        # One kernel call: NaN for the runs not handed over, the (a, b) used by the others.
+        self.state.predict(
+            self.live, self._first, self.fp, self.ip, self._k.PHI_COEFFICIENTS,
+            self.prediction, self._used,
         )
-        self.prediction = np.where(self.live, self.prediction, np.nan)
 
     def _update(self, z: NDArray[np.float64]) -> None:
         self.state.update(self.live, np.ascontiguousarray(z), self.fp, self.ip)
