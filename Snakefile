@@ -9,6 +9,7 @@ call of the package; the package modules a rule uses are inputs, so editing them
 the config sections it reads are params, so changing one reruns only the rules that read it.
 """
 
+import json
 import os
 import sys
 from pathlib import Path
@@ -22,15 +23,12 @@ min_version("9.0")
 
 BASE = Path(workflow.basedir)
 DEFAULT_CONFIG = BASE / "config" / "config.yaml"
-
-
-configfile: str(DEFAULT_CONFIG)
-
-
 # Two ways to run on another config. `snakemake --configfile FILE` (Snakemake's own): FILE is
 # merged over the default, key by key, as Snakemake merges it. `--config configfile=FILE` (what
 # `make report CONFIG=FILE` does): FILE replaces the default whole. Other `--config key=value`
 # overrides are refused: the jobs read the config from its files, so it must live in files.
+# The default is merged here rather than by a `configfile:` directive, which would make
+# Snakemake print a line of its own before any one-line config error.
 _overrides = dict(workflow.config_settings.overwrite_config)
 _files = [str(Path(f).resolve()) for f in workflow.overwrite_configfiles]
 if "configfile" in _overrides:
@@ -40,7 +38,12 @@ else:
 _from_files = {}
 for _f in _files:
     _from_files = aptrack_config.merge(_from_files, snakemake.common.configfile.load_configfile(_f))
-_extra = sorted(k for k in _overrides if _overrides[k] != _from_files.get(k))
+# Compared as JSON, where NaN equals NaN (a NaN is then refused below, naming its key).
+_extra = sorted(
+    k
+    for k in _overrides
+    if json.dumps(_overrides[k], sort_keys=True) != json.dumps(_from_files.get(k), sort_keys=True)
+)
 if _extra:
     print(
         f"config error: {_extra[0]}: command-line overrides are not supported; "

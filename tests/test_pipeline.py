@@ -261,6 +261,7 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     build()
     edit("particle.py")
     assert planned() == {
+        "tune",
         "track",
         "metrics",
         "sweep_track",
@@ -351,3 +352,49 @@ def test_every_bad_value_stops_cli_and_snakefile(tmp_path, default_config, what,
         assert len(lines) == 1 and lines[0].startswith(f"config error: {key}: "), res.stderr
         assert "Traceback" not in res.stderr + res.stdout
     assert not any((tmp_path / d).exists() for d in ("data", "figures", "report"))
+
+
+def test_snakemakes_own_configfile_merges_over_the_default(tmp_path, default_config):
+    """`snakemake --configfile FILE`: merged over config/config.yaml, validated the same way."""
+
+    def smk(*extra):
+        args = ["-s", str(REPO / "Snakefile"), "-d", str(tmp_path), "--cores", "1", *extra]
+        return run(["snakemake", *args], cwd=tmp_path)
+
+    same = tmp_path / "copy.yaml"
+    same.write_text((REPO / "config" / "config.yaml").read_text())
+    res = smk("--configfile", str(same), "-n")
+    assert res.returncode == 0, res.stderr
+    assert set(re.findall(r"^rule (\w+):", res.stdout, flags=re.M)) - {"all"} == EVERYTHING
+    # A partial file changes only what it names; the jobs get both files, merged in order.
+    partial = tmp_path / "partial.yaml"
+    partial.write_text("monte_carlo: {runs: 3}\n")
+    res = smk("--configfile", str(partial), "-n", "--printshellcmds")
+    assert res.returncode == 0, res.stderr
+    for bad_text, key in (
+        ("trackers: {n_particles: 0}\n", "trackers.n_particles"),
+        ("metrics: {fov_mrad: .nan}\n", "metrics.fov_mrad"),
+        ("variants: {kalman: {method: kalman, n_particles: 5}}\n", "variants.kalman.n_particles"),
+    ):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(bad_text)
+        res = smk("--configfile", str(bad))
+        lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+        assert res.returncode == 2, res.stderr
+        assert len(lines) == 1 and lines[0].startswith(f"config error: {key}: "), res.stderr
+        assert not any((tmp_path / d).exists() for d in ("data", "figures", "report"))
+    res = smk("--config", "seed=3", "-n")
+    assert res.returncode == 2 and res.stderr.startswith("config error: seed: "), res.stderr
+
+
+def test_cli_reads_config_files_merged(tmp_path):
+    partial = tmp_path / "partial.yaml"
+    partial.write_text("monte_carlo: {runs: 3}\n")
+    spec = os.pathsep.join([str(REPO / "config" / "config.yaml"), str(partial)])
+    res = run([sys.executable, "-m", "aptrack", "validate", "--config", spec], tmp_path)
+    assert res.returncode == 0, res.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("monte_carlo: {runs: 0}\n")
+    spec = os.pathsep.join([str(REPO / "config" / "config.yaml"), str(bad)])
+    res = run([sys.executable, "-m", "aptrack", "validate", "--config", spec], tmp_path)
+    assert res.returncode == 2 and res.stderr.startswith("config error: monte_carlo.runs: ")
