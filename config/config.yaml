@@ -47,8 +47,12 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   regularisation: 1.0  # regularised PF (Musso, Oudjane & Le Gland 2001): a Gaussian-kernel jitter after each resampling at this multiple of the optimal bandwidth; without it a process noise this small lets the resampled copies collapse and the PF diverge in the initial transient (0 = the plain bootstrap PF)
   likelihood: gaussian  # the PF's measurement likelihood: gaussian = the sensor model; student_t = a robust Student-t of the same scale (meas_std), for outliers and heavy-tailed noise (issue 6's fault scenarios show what it buys)
   identify_gate: 10.0  # validation gate of the identification's feed, in predictive std (sqrt(prediction variance + meas_std^2)): a measurement farther than that from the prediction is not fed to eq. (5)-(6); 10 std never rejects Gaussian noise (p ~ 1e-23; 0 of 1.2 million samples rejected on the default scenario) but keeps one gross outlier (1e200 rad, say) from throwing (a, b) off for good; a filter made overconfident by a wrong model would gate its own identification (the positive-control tests switch it off); null = feed everything, as the paper
+  identify_fill: prediction  # a sample missing from the identification's feed (a dropout) or gated out by identify_gate is replaced by the filter's predicted angle, so that the regressor rows go on; skip = drop every row that would use it (the previous release), which under dropouts lets b drift (tests/test_faults.py measures it)
   likelihood_df: 3.0  # degrees of freedom of the student_t likelihood: 3, the heaviest tails with a finite variance
   pf_process_noise: null  # the PF's own process noise PSD, rad^2/s^5; null = process_noise, the same model as the Kalman filter
+  innovation_gate: 10.0  # every tracker's validation gate, in predictive std (sqrt(prediction variance + meas_std^2)): a measurement farther than that is not used and the filter coasts, so that a gross outlier cannot enter the state; 10 std never rejects Gaussian noise (p ~ 1e-23) yet rejects a false centroid of a few FOVs; null = use everything, as the paper
+  reacquire_after: 5  # that many gated measurements in a row (0.1 s) mean the filter, not the sensor, is wrong (a lost track, a maneuver it cannot follow): it is re-initialised on them by two-point initiation; five outliers in a row at a 1% outlier rate would take 1e10 frames; null = never
+  rescue_ess: 0.02  # an update leaving the PF's effective sample size below this fraction of N means the measurement lies in the cloud's tail (after a gap, a fast maneuver, a wrong identified model) and the particle approximation has collapsed: the update is redone as the Gaussian (Kalman) update of the predicted cloud's mean and covariance, and the cloud redrawn from it; null = never (the plain bootstrap PF)
 
 tuning:  # the tuned-fair baseline: a stated, tracker-blind rule, applied on runs never used for Tab. 1
   runs: 20  # held-out noise realisations (their own seed stream) the grid is scored on
@@ -64,6 +68,7 @@ variants:  # the trackers the pipeline runs: a method and overrides of the track
   rls_kf: {method: rls_kf}  # the same identification driving a Kalman filter: what the particle filter adds
   rls_pf_fixed: {method: rls_pf, fixed_params: [0.0, 0.0]}  # the paper's PF with identification off: what the identification adds
   kalman_tuned: {method: kalman, process_noise: tuned}  # the Kalman baseline with q chosen by the tuning rule above: does the advantage survive a tuned baseline?
+  rls_pf_plain: {method: rls_pf, innovation_gate: null, reacquire_after: null, rescue_ess: null, identify_fill: skip}  # the paper's PF as the previous release ran it (no innovation gate, re-initiation or collapse rescue; rows with a missing sample skipped): what the robustness steps change
 
 metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
   fov_mrad: 3.0  # the fine-tracking field of view, mrad: the paper's 3 mrad, taken as the error radius (lock while |error| <= fov), since the paper compares error margins with it directly
@@ -117,6 +122,8 @@ faults:  # measurement-fault scenarios (issue 6): each sets measurement.faults (
     rls_pf_robust: {method: rls_pf, likelihood: student_t}  # the paper's PF with the robust Student-t likelihood (trackers.likelihood_df degrees of freedom, scale meas_std): what a likelihood that expects outliers buys
     kalman: {}  # the paper's baseline, as in Tab. 1
     rls_kf: {}  # the identification driving a Kalman filter: a linear filter has no robust likelihood to turn to
+    rls_pf_plain: {}  # the paper's PF without the gate, re-initiation and rescue: what they buy under each fault
+    kalman_plain: {method: kalman, innovation_gate: null, reacquire_after: null}  # the Kalman baseline without the innovation gate: what the gate buys it
   ratios:  # paired ratios reported under every fault (numerator / denominator, as metrics.ratios)
     - [rls_pf, rls_pf_robust]  # what the robust likelihood buys the paper's PF (above 1: the robust PF is better)
     - [kalman, rls_pf]  # whether the paper's comparison survives the fault

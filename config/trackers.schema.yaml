@@ -30,9 +30,15 @@ $defs:
           minItems: 2
           maxItems: 2
       forgetting: {type: number, exclusiveMinimum: 0, maximum: 1}
+      identify_fill:
+        enum: [prediction, skip]
       identify_from:
         enum: [measurements, filtered]
       identify_gate:
+        oneOf:
+        - {type: 'null'}
+        - {type: number, exclusiveMinimum: 0}
+      innovation_gate:
         oneOf:
         - {type: 'null'}
         - {type: number, exclusiveMinimum: 0}
@@ -61,10 +67,18 @@ $defs:
         - {const: tuned}
       process_noise_model:
         enum: [held, exact]
+      reacquire_after:
+        oneOf:
+        - {type: 'null'}
+        - {type: integer, minimum: 1}
       regularisation: {type: number, minimum: 0, maximum: 10}
       resample_threshold: {type: number, exclusiveMinimum: 0, maximum: 1}
       resampling:
         enum: [systematic, stratified, residual, multinomial]
+      rescue_ess:
+        oneOf:
+        - {type: 'null'}
+        - {type: number, exclusiveMinimum: 0, maximum: 1}
       rls_prior:
         type: array
         items: {type: number}
@@ -78,7 +92,8 @@ $defs:
       rls_windup_factor: {type: number, exclusiveMinimum: 0}
   trackers_section:
     $ref: '#/$defs/tracker_params'
-    required: [a_bounds, alpha, b_bounds, estimator, fixed_params, forgetting, identify_from, identify_gate,
-      kalman_params, likelihood, likelihood_df, meas_std, n_particles, pf_process_noise, prior_std, process_noise,
-      process_noise_model, regularisation, resample_threshold, resampling, rls_prior, rls_prior_std, rls_windup_factor]
+    required: [a_bounds, alpha, b_bounds, estimator, fixed_params, forgetting, identify_fill, identify_from,
+      identify_gate, innovation_gate, kalman_params, likelihood, likelihood_df, meas_std, n_particles,
+      pf_process_noise, prior_std, process_noise, process_noise_model, reacquire_after, regularisation,
+      resample_threshold, resampling, rescue_ess, rls_prior, rls_prior_std, rls_windup_factor]
     unevaluatedProperties: false

@@ -128,11 +128,17 @@ def test_engines_agree(case):
     ref = trackers.track(z, H, "rls_pf", seed=7, engine="numpy", **opts)
     fast = trackers.track(z, H, "rls_pf", seed=7, engine="numba", **opts)
     np.testing.assert_array_equal(fast.info["resamples"], ref.info["resamples"])
+    exact = trackers.track(z, H, "rls_pf", seed=7, engine="numpy", identify_fill="skip", **opts)
+    fast_skip = trackers.track(z, H, "rls_pf", seed=7, engine="numba", identify_fill="skip", **opts)
     if opts.get("identify_from") == "filtered":
         # Fed the filters' own estimates, which agree to rounding, the identification does too.
         np.testing.assert_allclose(fast.params, ref.params, rtol=1e-9, atol=1e-12)
     else:
-        np.testing.assert_array_equal(fast.params, ref.params)
+        # Fed the measurements alone (missing ones skipped), both engines run the same
+        # operations: bit for bit. Missing samples filled with each engine's prediction (the
+        # default) agree to the predictions' rounding.
+        np.testing.assert_array_equal(fast_skip.params, exact.params)
+        np.testing.assert_allclose(fast.params, ref.params, rtol=1e-6, atol=1e-9)
     np.testing.assert_allclose(fast.predicted, ref.predicted, rtol=0, atol=TOL * SIGMA)
     np.testing.assert_allclose(fast.filtered[..., 0], ref.filtered[..., 0], atol=TOL * SIGMA)
     # The rate and acceleration are derivatives: TOL sigma per step and per step squared.
@@ -159,7 +165,8 @@ def test_engines_agree_through_weight_collapse(likelihood):
     z = truth + SIGMA * np.random.default_rng(4).standard_normal((2, t.size))
     z[0, 100] = 1.0
     z[1, 120] = 1e200
-    kw = {"n_particles": 300, "likelihood": likelihood}
+    # The defaults' innovation gate, rescue and re-initiation off: the weight update's own paths.
+    kw = {"n_particles": 300, "likelihood": likelihood, **LEGACY}
     ref = trackers.track(z, H, "rls_pf", seed=3, engine="numpy", **kw)
     fast = trackers.track(z, H, "rls_pf", seed=3, engine="numba", **kw)
     for res in (ref, fast):
@@ -182,6 +189,50 @@ def test_engines_agree_through_weight_collapse(likelihood):
         for res in (ref, fast):
             late = np.sqrt(np.mean((res.filtered[:, 300:, 0] - truth[300:]) ** 2))
             assert late < 3 * SIGMA, late
+
+
+LEGACY = {"innovation_gate": None, "rescue_ess": None, "reacquire_after": None}
+
+
+def faulty(fault: str, T: int) -> tuple[np.ndarray, np.ndarray]:
+    t = np.arange(T) * H
+    truth = 0.01 * np.sin(0.5 * t) + 0.002 * t
+    if fault == "jump":
+        truth = truth + 0.02 * (t >= 2.0)  # a 20 mrad step at frame 100
+    z = truth + SIGMA * np.random.default_rng(8).standard_normal((2, t.size))
+    if fault == "outlier":
+        z[:, 100] = 1.0
+    elif fault == "long_gap":
+        z[:, 40:240] = np.nan  # 4 s: the predicted cloud grows to ~70 mrad, 350 sigma
+    return truth, z
+
+
+@pytest.mark.parametrize("fault", ["outlier", "long_gap", "jump"])
+def test_engines_agree_through_gate_rescue_and_reinitiation(fault):
+    """The defaults' robustness steps, identical in both engines over 300 steps: a 1 rad outlier
+    is gated, a 4 s gap ends in a collapse rescued by the Gaussian update, a 20 mrad step of the
+    target is gated five times and re-initiated on: the same counts and the same numbers.
+    """
+    _, z = faulty(fault, 300)
+    kw = {"n_particles": 300}
+    ref = trackers.track(z, H, "rls_pf", seed=3, engine="numpy", **kw)
+    fast = trackers.track(z, H, "rls_pf", seed=3, engine="numba", **kw)
+    for key in ("resamples", "rescues", "reinits"):
+        np.testing.assert_array_equal(fast.info[key], ref.info[key])
+    expected = {"outlier": ("rescues", 0), "long_gap": ("rescues", 1), "jump": ("reinits", 1)}
+    key, least = expected[fault]
+    assert np.all(fast.info[key] >= least), fast.info
+    if fault == "outlier":
+        assert np.all(fast.info["reinits"] == 0) and np.all(fast.info["rescues"] == 0)
+    np.testing.assert_allclose(fast.predicted, ref.predicted, rtol=0, atol=TOL * SIGMA)
+
+
+@pytest.mark.parametrize("fault", ["outlier", "long_gap", "jump"])
+def test_pf_is_back_on_track_after_each_fault(fault):
+    truth, z = faulty(fault, 1000)
+    res = trackers.track(z, H, "rls_pf", seed=3, n_particles=300)
+    late = np.sqrt(np.mean((res.filtered[:, 500:, 0] - truth[500:]) ** 2, axis=-1))
+    assert np.all(late < 3 * SIGMA), (fault, late)
 
 
 def test_engines_are_statistically_equivalent():
@@ -224,7 +275,8 @@ def test_engine_choice_is_checked():
 
 
 def test_student_t_likelihood_resists_outliers():
-    # 1% of samples displaced by 50 sigma: the Gaussian PF chases them, the Student-t PF does not.
+    # 1% of samples displaced by 50 sigma: the Gaussian PF chases them, the Student-t PF does not
+    # (with the innovation gate off: the default gate rejects them for both likelihoods).
     rng = np.random.default_rng(8)
     t = np.arange(3000) * H
     truth = 0.01 * np.sin(0.5 * t)
@@ -233,7 +285,7 @@ def test_student_t_likelihood_resists_outliers():
     z[hit] += 50 * SIGMA * rng.choice([-1.0, 1.0], hit.sum())
     err = {}
     for kind in ("gaussian", "student_t"):
-        res = trackers.track(z, H, "rls_pf", seed=1, likelihood=kind)
+        res = trackers.track(z, H, "rls_pf", seed=1, likelihood=kind, **LEGACY)
         err[kind] = np.sqrt(np.mean((res.filtered[:, 100:, 0] - truth[100:]) ** 2))
     assert err["student_t"] < 0.8 * err["gaussian"], err
 

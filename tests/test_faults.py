@@ -41,11 +41,11 @@ RLS_ABSURD_ROW = (
     "1e200 outlier (it is x(k+1)) gives a finite gain and a finite theta of ~1e199 (so, with "
     "identify_gate = None, b ~ 1e199 rad/s^3 and the tracker is lost for good)"
 )
-KALMAN_NO_GATE = (
-    "the Kalman filters have no innovation gate: a 1e200 rad sample enters their state with "
-    "gain K and decays only at the filter's own (slow) rate, still ~1e180 rad 600 steps later "
-    "(identify_gate guards only the identification's feed)"
-)
+#: The previous release's trackers: no innovation gate, re-initiation or collapse rescue, and
+#: rows with a missing sample skipped. The cases above that used to fail (xfail) pass with the
+#: defaults; with these settings the old failures are kept reachable.
+UNGATED = {"innovation_gate": None, "reacquire_after": None}
+LEGACY = {**UNGATED, "rescue_ess": None, "identify_fill": "skip"}
 
 
 def smooth(T: int, runs: int, seed: int, h: float = H) -> tuple[np.ndarray, np.ndarray]:
@@ -142,7 +142,7 @@ def test_underflowing_likelihood_leaves_the_weights_uniform(likelihood, residual
 @pytest.mark.parametrize(
     ("likelihood", "outlier"),
     [
-        pytest.param("gaussian", 1e3, marks=pytest.mark.xfail(strict=True, reason=PF_IMPOVERISHED)),
+        ("gaussian", 1e3),
         ("gaussian", 1e200),
         ("student_t", 1e3),
         ("student_t", 1e200),
@@ -167,7 +167,6 @@ def test_pf_coasts_through_an_outlier_and_is_back_on_track(engine, likelihood, o
             e,
             x,
             id=f"rls_pf-{e}-{x:g}",
-            marks=[pytest.mark.xfail(strict=True, reason=PF_IMPOVERISHED)] if x == 1e3 else [],
         )
         for e in PF_ENGINES
         for x in (1e3, 1e200)
@@ -179,7 +178,6 @@ def test_pf_coasts_through_an_outlier_and_is_back_on_track(engine, likelihood, o
             KALMAN_ENGINE,
             1e200,
             id="rls_kf-1e200",
-            marks=pytest.mark.xfail(strict=True, reason=KALMAN_NO_GATE),
         ),
     ],
 )
@@ -213,15 +211,15 @@ def test_rls_rejects_a_row_holding_a_1e200_outlier():
 
 @pytest.mark.parametrize("outlier", [1e3, 1e200])
 def test_kalman_takes_an_outlier_in_linearly(outlier):
-    """A Kalman filter is linear in z: output = clean output + step x impulse response, even at
-    1e200 (no overflow, nothing lost beyond rounding)."""
+    """A Kalman filter without its innovation gate is linear in z: output = clean output + step x
+    impulse response, even at 1e200 (no overflow, nothing lost beyond rounding)."""
     _, clean_z = smooth(T_OUTLIER, 3, 11)
     _, z = with_outlier(outlier)
-    res = run(z, "kalman", KALMAN_ENGINE)
-    clean = run(clean_z, "kalman", KALMAN_ENGINE)
+    res = run(z, "kalman", KALMAN_ENGINE, **UNGATED)
+    clean = run(clean_z, "kalman", KALMAN_ENGINE, **UNGATED)
     unit = np.zeros_like(z)
     unit[:, OUTLIER_AT] = 1.0
-    impulse = run(unit, "kalman", KALMAN_ENGINE)
+    impulse = run(unit, "kalman", KALMAN_ENGINE, **UNGATED)
     step = outlier - clean_z[:, OUTLIER_AT]
     for got, base, resp in [
         (res.predicted, clean.predicted, impulse.predicted),
@@ -237,7 +235,7 @@ def test_kalman_takes_an_outlier_in_linearly(outlier):
 
 @pytest.mark.parametrize(
     "outlier",
-    [1e3, pytest.param(1e200, marks=pytest.mark.xfail(strict=True, reason=KALMAN_NO_GATE))],
+    [1e3, 1e200],
 )
 def test_kalman_is_back_on_track_after_an_outlier(outlier):
     truth, z = with_outlier(outlier)
@@ -489,14 +487,15 @@ def test_one_particle(engine):
     # One particle: its weight is always 1, so it never resamples, the measurements never move
     # it, and with identification off it is an open-loop run of the model from its prior draw.
     _, z = smooth(300, 2, 1)
-    res = run(z, "rls_pf", engine, n_particles=1, fixed_params=(0.0, 0.0))
+    # (Without the gate: it would re-initialise the particle on the measurements.)
+    res = run(z, "rls_pf", engine, n_particles=1, fixed_params=(0.0, 0.0), **LEGACY)
     np.testing.assert_allclose(res.predicted, res.filtered[..., 0], rtol=1e-15, atol=0)
     assert np.all(res.info["resamples"] == 0)
     shifted = z.copy()
     shifted[:, 1:] += 0.01
-    other = run(shifted, "rls_pf", engine, n_particles=1, fixed_params=(0.0, 0.0))
+    other = run(shifted, "rls_pf", engine, n_particles=1, fixed_params=(0.0, 0.0), **LEGACY)
     np.testing.assert_allclose(other.predicted, res.predicted, rtol=1e-15, atol=0)
-    identified = run(z, "rls_pf", engine, n_particles=1)
+    identified = run(z, "rls_pf", engine, n_particles=1, **LEGACY)
     np.testing.assert_allclose(identified.predicted, identified.filtered[..., 0], rtol=1e-15)
 
 
@@ -552,14 +551,7 @@ GAP = (600, 1100)  # 500 samples, 10 s without a measurement
 
 @pytest.mark.parametrize(
     ("method", "engine"),
-    [
-        pytest.param(
-            *p.values, id=p.id, marks=pytest.mark.xfail(strict=True, reason=PF_IMPOVERISHED)
-        )
-        if p.values[0] == "rls_pf"
-        else p
-        for p in TRACKERS
-    ],
+    TRACKERS,
 )
 def test_long_gap(method, engine):
     truth, z = smooth(1600, 3, 3)
@@ -574,3 +566,67 @@ def test_long_gap(method, engine):
         np.testing.assert_allclose(res.predicted[:, GAP[0] : GAP[1]], extrapolated, rtol=1e-9)
     # Back on the measurements 300 samples after the gap.
     on_track(res, truth, GAP[1] + 300)
+
+
+# --------------------------------------------------------------------------------------------
+# Fast motion: slews a pointing loop must survive
+# --------------------------------------------------------------------------------------------
+
+
+def slew_path(duration_s: float, h: float, every_s: float = 300.0, size: float = 0.3,
+              accel: float = 0.45) -> tuple[np.ndarray, np.ndarray]:
+    """A smooth angle with the paper's scale of motion plus a fast slew every ``every_s``.
+
+    Each slew moves ``size`` rad with a trapezoidal rate profile at ``accel`` rad/s^2: 0.3 rad
+    at 0.45 rad/s^2 take 2 s (0.42 s of acceleration, 1.15 s at 0.19 rad/s, 0.42 s of
+    deceleration); their directions alternate.
+    """
+    t = np.arange(round(duration_s / h)) * h
+    base = 0.3 + 0.05 * np.sin(0.3 * t) + 0.02 * np.sin(0.7 * t + 1.0)
+    ramp = 1.0 - np.sqrt(1.0 - size / accel)  # the acceleration phase, s (T = 2 s)
+    peak = accel * ramp
+    offset = np.zeros_like(t)
+    for i, start in enumerate(np.arange(every_s, duration_s - 5.0, every_s)):
+        u = t - start
+        a = np.where(u < 0, 0.0, np.where(u < ramp, 0.5 * accel * u**2,
+             np.where(u < 2.0 - ramp, 0.5 * accel * ramp**2 + peak * (u - ramp),
+             np.where(u < 2.0, size - 0.5 * accel * (2.0 - u) ** 2, size))))
+        offset += (-1) ** i * a
+    return t, base + offset
+
+
+@pytest.mark.slow
+def test_a_fast_slew_every_five_minutes():
+    """30 minutes with a 0.3 rad, 0.45 rad/s^2 slew every 5 minutes, 10 paired runs: the
+    identifying trackers are out of the 3 mrad field at most 1 s longer than the Kalman
+    filter in every run, and finite throughout."""
+    from aptrack import metrics
+
+    t, truth = slew_path(1800.0, H)
+    z = truth + SIGMA * np.random.default_rng(30).standard_normal((10, t.size))
+    out = {}
+    for method in ("kalman", "rls_kf", "rls_pf"):
+        res = trackers.track(z, H, method, seed=4)
+        assert np.isfinite(res.predicted).all(), method
+        err = truth[None] - res.predicted
+        out[method] = metrics.indicators(err, t, 3e-3, hold=1.0, settle_band=1.0)["lose_tracking"]
+    for method in ("rls_kf", "rls_pf"):
+        assert np.all(out[method] <= out["kalman"] + 1.0), (method, out[method], out["kalman"])
+
+
+def test_dropouts_no_longer_make_b_drift():
+    """The cause of the PF's loss under 10% dropouts: skipping every regressor row that would
+    use a missing sample inflates the identified b's spread about tenfold, on white noise alone
+    (no motion to identify). Filling short gaps with the filter's prediction keeps it as it is
+    without dropouts."""
+    rng = np.random.default_rng(0)
+    z = 0.3 + SIGMA * rng.standard_normal((8, 4000))
+    dropped = np.where(rng.random(z.shape) < 0.1, np.nan, z)
+
+    def spread(zz, fill):
+        res = run(zz, "rls_kf", KALMAN_ENGINE, identify_fill=fill)
+        return np.percentile(np.abs(res.params[..., 1000:, 1]), 95)
+
+    clean = spread(z, "prediction")
+    assert spread(dropped, "skip") > 5 * clean
+    assert spread(dropped, "prediction") < 1.5 * clean

@@ -176,8 +176,10 @@ def test_positive_control_identifies_a_and_b(method, feed):
         process_noise=1e-12,
         prior_std=(sigma, 0.1, 1.0),
         # Before (a, b) are learnt, a filter with q = 1e-12 is far off and far too sure of
-        # itself: its validation gate would starve the identification it waits for.
+        # itself: its validation gates would starve the identification it waits for.
         identify_gate=None,
+        innovation_gate=None,
+        reacquire_after=None,
     )
     z_ = a * h
     kappa = 1 + z_ / 8 + 7 * z_**2 / 24  # the stencil's factor on clean data (identify.py)

@@ -681,14 +681,23 @@ def sfc64_state(gen: np.random.Generator) -> np.ndarray:
 # arguments (indices into ``fp``, float options, and ``ip``, integer flags).
 F_NOISE_SCALE, F_SIGMA, F_DF, F_THRESHOLD, F_REG, F_FORGET, F_MAXCOV, F_GATE = range(8)
 F_A_LO, F_A_HI, F_B_LO, F_B_HI, F_H = range(8, 13)
-N_FP = 13
-I_LIKELIHOOD, I_SCHEME, I_ACTIVE, I_IV, I_FEED_FILTERED = range(5)
-N_IP = 5
+F_INNOV_GATE, F_RESCUE_ESS, F_ACCEL_STD = range(13, 16)
+N_FP = 16
+I_LIKELIHOOD, I_SCHEME, I_ACTIVE, I_IV, I_FEED_FILTERED, I_REACQUIRE, I_FILL = range(7)
+N_IP = 7
 # Per-run scalars of the filter's state (``st``): the weights' sum, the last prediction and its
 # predictive variance (for the identification's gate), the a whose transition ``tr`` holds, and
-# the (a, b) the last prediction used.
+# the (a, b) the last prediction used; for the innovation gate, the consecutive measurements it
+# has rejected, the last finite measurement and its age in frames.
 S_WSUM, S_PRED, S_SPREAD, S_A_PREV, S_USED_A, S_USED_B = range(6)
-N_ST = 6
+S_MISSES, S_ZPREV, S_ZAGE, S_FEED_GAP = range(6, 10)
+N_ST = 10
+#: identification.FILL_MAX: the longest gap in the feed filled with the prediction.
+FILL_MAX = 5
+#: Per-run counters (``counts``): resampling events, underflow fallbacks, collapse rescues and
+#: re-initialisations.
+C_RESAMPLES, C_FALLBACKS, C_RESCUES, C_REINITS = range(4)
+N_COUNTS = 4
 
 
 def options(opts: dict, h: float, max_cov: float | None) -> tuple[np.ndarray, np.ndarray]:
@@ -707,7 +716,12 @@ def options(opts: dict, h: float, max_cov: float | None) -> tuple[np.ndarray, np
     fp[F_GATE] = np.inf if opts["identify_gate"] is None else opts["identify_gate"]
     fp[F_A_LO], fp[F_A_HI], fp[F_B_LO], fp[F_B_HI] = a_lo, a_hi, b_lo, b_hi
     fp[F_H] = h
+    fp[F_INNOV_GATE] = np.inf if opts["innovation_gate"] is None else opts["innovation_gate"]
+    fp[F_RESCUE_ESS] = 0.0 if opts["rescue_ess"] is None else opts["rescue_ess"]
+    fp[F_ACCEL_STD] = opts["prior_std"][2]
     ip = np.zeros(N_IP, dtype=np.int64)
+    ip[I_REACQUIRE] = 0 if opts["reacquire_after"] is None else opts["reacquire_after"]
+    ip[I_FILL] = opts["identify_fill"] == "prediction"
     ip[I_LIKELIHOOD] = LIKELIHOOD_CODES[opts["likelihood"]]
     ip[I_SCHEME] = SCHEME_CODES[opts["resampling"]]
     ip[I_IV] = opts["estimator"] == "iv"
@@ -773,6 +787,56 @@ def _predict_one(
 
 
 @njit(cache=True, error_model="numpy")
+def _gaussian_rescue(
+    xa: np.ndarray,
+    w: np.ndarray,
+    zk: float,
+    sigma: float,
+    m: np.ndarray,
+    cov: np.ndarray,
+    L: np.ndarray,
+    e: np.ndarray,
+    jitter_state: np.ndarray,
+) -> None:
+    """The cloud redrawn from the Kalman update of its predictive mean and covariance.
+
+    m_p, P_p: the weighted moments of the predicted cloud (weights ``w``, unnormalised);
+    K = P_p H^T / (H P_p H^T + sigma^2), H = (1, 0, 0); m = m_p + K (z - m_p0),
+    P = P_p - K K^T (P_p00 + sigma^2); particles m + L e, L L^T = P, from the jitter stream.
+    """
+    N = w.shape[0]
+    t, s0, s1, s2, _ = _moments(xa, w)
+    m[0] = s0 / t
+    m[1] = s1 / t
+    m[2] = s2 / t
+    wn = np.empty(N)
+    for j in range(N):
+        wn[j] = w[j] / t
+    _weighted_cov(xa, wn, m, cov)
+    S = cov[0, 0] + sigma * sigma
+    k0, k1, k2 = cov[0, 0] / S, cov[1, 0] / S, cov[2, 0] / S
+    innov = zk - m[0]
+    m[0] += k0 * innov
+    m[1] += k1 * innov
+    m[2] += k2 * innov
+    k = (k0, k1, k2)
+    for i in range(3):
+        for j in range(3):
+            cov[i, j] -= k[i] * k[j] * S
+    floor = 1e-30 + 1e-12 * (cov[0, 0] + cov[1, 1] + cov[2, 2])
+    for i in range(3):
+        cov[i, i] += floor
+    _cholesky3(cov, L)
+    normals(jitter_state, e, 3 * N)
+    x0, x1, x2 = xa[0], xa[1], xa[2]
+    for j in range(N):
+        e0, e1, e2 = e[3 * j], e[3 * j + 1], e[3 * j + 2]
+        x0[j] = m[0] + L[0, 0] * e0
+        x1[j] = m[1] + (L[1, 0] * e0 + L[1, 1] * e1)
+        x2[j] = m[2] + ((L[2, 0] * e0 + L[2, 1] * e1) + L[2, 2] * e2)
+
+
+@njit(cache=True, error_model="numpy")
 def _update_one(
     zk: float,
     X: np.ndarray,
@@ -812,7 +876,37 @@ def _update_one(
     df = fp[F_DF]
     student_odd = likelihood == 1 and df == math.floor(df) and int(df) % 2 == 1 and df < 100
     wsum = st[S_WSUM]
-    if math.isfinite(zk):
+    h = fp[F_H]
+    finite = math.isfinite(zk)
+    # The innovation gate: a measurement this far out of the predictive distribution is not
+    # the target (an outlier), or the filter has lost it; the filter coasts. After
+    # ``reacquire_after`` such measurements in a row it is the filter that is wrong, and the
+    # cloud is drawn anew about the measurements (two-point initiation).
+    gated = finite and abs(zk - st[S_PRED]) > fp[F_INNOV_GATE] * math.sqrt(st[S_SPREAD])
+    reinit = False
+    if gated:
+        st[S_MISSES] += 1.0
+        reinit = ip[I_REACQUIRE] > 0 and st[S_MISSES] >= ip[I_REACQUIRE]
+    elif finite:
+        st[S_MISSES] = 0.0
+    if reinit:
+        counts[C_REINITS] += 1
+        st[S_MISSES] = 0.0
+        if math.isfinite(st[S_ZPREV]):
+            rate = (zk - st[S_ZPREV]) / (st[S_ZAGE] * h)
+            rate_std = math.sqrt(2.0) * sigma / (st[S_ZAGE] * h)
+        else:
+            rate = 0.0
+            rate_std = 0.0
+        normals(jitter_state, e, 3 * N)
+        x0, x1, x2 = xa[0], xa[1], xa[2]
+        for j in range(N):
+            x0[j] = zk + sigma * e[3 * j]
+            x1[j] = rate + rate_std * e[3 * j + 1]
+            x2[j] = fp[F_ACCEL_STD] * e[3 * j + 2]
+            w[j] = 1.0 / N
+        total, s0, s1, s2, sq = _moments(xa, w)
+    elif finite and not gated:
         if likelihood == 0:
             _reweight_gaussian(w_new, w, 1.0 / wsum, xa[0], zk, sigma)
         elif student_odd:
@@ -827,14 +921,14 @@ def _update_one(
         if likelihood == 0 and not (total > _TINY and math.isfinite(total)):
             # Every particle beyond ~38 sigma (a lost track, an outlier): shift by the
             # largest likelihood, still vectorised.
-            counts[1] += 1
+            counts[C_FALLBACKS] += 1
             _reweight_gaussian_shifted(w_new, w, 1.0 / wsum, xa[0], zk, sigma)
             total, s0, s1, s2, sq = _moments(xa, w_new)
         if not (total > _TINY and math.isfinite(total)):
             # The linear weights underflowed (or came close) where log-weights would not:
             # redo this update in logs, as particle.log_likelihood_update does, with its
             # recovery rule (every likelihood zero: uniform weights).
-            counts[1] += likelihood != 0  # a Gaussian update was counted above
+            counts[C_FALLBACKS] += likelihood != 0  # a Gaussian update was counted above
             _log_likelihood(xa[0], zk, sigma, likelihood, df, w, ll)
             top = -np.inf
             for j in range(N):
@@ -843,10 +937,25 @@ def _update_one(
             for j in range(N):
                 w_new[j] = math.exp(ll[j] - top) if top > -np.inf else 1.0 / N
             total, s0, s1, s2, sq = _moments(xa, w_new)
+        if total * (total / sq) < fp[F_RESCUE_ESS] * N:
+            # The cloud collapsed onto a few particles: the measurement lies in its tail (after
+            # a long gap, a fast maneuver or a wrong model) and the particle approximation of
+            # the update has failed. Rescue: the Gaussian (Kalman) update of the predictive
+            # moments, and a cloud drawn anew from it.
+            counts[C_RESCUES] += 1
+            _gaussian_rescue(xa, w, zk, sigma, m, cov, L, e, jitter_state)
+            for j in range(N):
+                w_new[j] = 1.0 / N
+            total, s0, s1, s2, sq = _moments(xa, w_new)
         wc = 1 - wc
         w = W[wc]
     else:
         total, s0, s1, s2, sq = _moments(xa, w)
+    if finite:
+        st[S_ZPREV] = zk
+        st[S_ZAGE] = 1.0
+    else:
+        st[S_ZAGE] += 1.0
     st[S_WSUM] = total
     inv = 1.0 / total
     m[0] = s0 * inv
@@ -855,7 +964,7 @@ def _update_one(
     # ESS = 1 / sum (w / total)^2.
     threshold = fp[F_THRESHOLD]
     if threshold >= 1.0 or total * (total / sq) < threshold * N:
-        counts[0] += 1
+        counts[C_RESAMPLES] += 1
         for j in range(N):
             w[j] = w[j] * inv  # the schemes take normalised weights
         c = 0.0
@@ -886,10 +995,17 @@ def _update_one(
             fed = zk
         else:
             fed = np.nan
+        if ip[I_FILL] != 0 and ip[I_FEED_FILTERED] == 0:
+            # A short gap is filled with the prediction, which keeps the rows going.
+            if math.isnan(fed):
+                st[S_FEED_GAP] += 1.0
+                if st[S_FEED_GAP] <= FILL_MAX:
+                    fed = st[S_PRED]
+            else:
+                st[S_FEED_GAP] = 0.0
         for i in range(11):
             window[i] = window[i + 1]
         window[11] = fed
-        h = fp[F_H]
         scale = 1.0 / (8.0 * h**3)
         forgetting, max_cov = fp[F_FORGET], fp[F_MAXCOV]
         phi, l1, l2 = _row(window, h, 6)
@@ -924,13 +1040,14 @@ class State:
         self.st = np.zeros((S, N_ST))
         self.st[:, S_WSUM] = 1.0
         self.st[:, S_A_PREV] = np.nan
+        self.st[:, S_ZPREV] = np.nan
         self.m = np.full((S, 3), np.nan)
         self.theta = np.array(np.broadcast_to(theta0, (S, 2)), dtype=float)
         self.P = np.array(np.broadcast_to(p0, (S, 2, 2)), dtype=float)
         self.window = np.full((S, 12), np.nan)
         self.tr = np.empty((S, 7))
         self.rng = rng
-        self.counts = np.zeros((S, 2), dtype=np.int64)
+        self.counts = np.zeros((S, N_COUNTS), dtype=np.int64)
         self.ll = np.empty(N)
         self.e = np.empty(3 * N)
         self.cdf = np.empty(N)
@@ -1001,11 +1118,12 @@ def run(
     predicted: np.ndarray,
     filtered: np.ndarray,
     used: np.ndarray,
-) -> tuple[int, int]:
+) -> np.ndarray:
     """One run of ``rls_pf`` over a whole series: the per-frame steps in one compiled loop.
 
-    Fills predicted (T,), filtered (T, 3) and used (T, 2); returns the number of resampling
-    events and of weight updates redone because the plain linear update underflowed. ``x``
+    Fills predicted (T,), filtered (T, 3) and used (T, 2); returns the run's counters (the
+    ``C_*`` indices: resampling events, weight updates redone because the plain linear update
+    underflowed, collapse rescues, re-initialisations). ``x``
     (N, 3) holds the prior particles' offsets from the hand-over mean (0, 0, 0), which is
     added at the run's first finite measurement; ``rng`` (3, 4) the SFC64 states of the run's
     process-noise, resampling and jitter streams, advanced in place. Before the hand-over the
@@ -1019,12 +1137,13 @@ def run(
     st = np.zeros(N_ST)
     st[S_WSUM] = 1.0
     st[S_A_PREV] = np.nan
+    st[S_ZPREV] = np.nan
     m = np.empty(3)
     tr = np.empty(7)
     theta = theta0.copy()
     P = p0.copy()
     window = np.full(12, np.nan)
-    counts = np.zeros(2, dtype=np.int64)
+    counts = np.zeros(N_COUNTS, dtype=np.int64)
     ll = np.empty(N)
     e = np.empty(3 * N)
     cdf = np.empty(N)
@@ -1062,4 +1181,4 @@ def run(
         filtered[k, 0] = m[0]
         filtered[k, 1] = m[1]
         filtered[k, 2] = m[2]
-    return counts[0], counts[1]
+    return counts

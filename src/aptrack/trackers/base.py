@@ -63,7 +63,8 @@ def _nullable(schema: dict) -> dict:
     return {"oneOf": [{"type": "null"}, schema]}
 
 
-#: Options every tracker takes: the sensor, the process noise and the prior of the hand-over.
+#: Options every tracker takes: the sensor, the process noise, the prior of the hand-over, and the
+#: innovation gate with its re-initiation.
 SHARED = (
     Option("meas_std", 2.0e-4, _positive(), "rad", "measurement noise std the tracker assumes"),
     Option(
@@ -87,6 +88,20 @@ SHARED = (
         {"type": "array", "items": _positive(), "minItems": 3, "maxItems": 3},
         "rad, rad/s, rad/s^2",
         "std of the hand-over prior about (first measurement, 0, 0)",
+    ),
+    Option(
+        "innovation_gate",
+        10.0,
+        _nullable(_positive()),
+        "predictive std",
+        "a measurement this far from the prediction is not used (the filter coasts); null: none",
+    ),
+    Option(
+        "reacquire_after",
+        5,
+        _nullable({"type": "integer", "minimum": 1}),
+        "frames",
+        "that many gated measurements in a row re-initialise the filter on them; null: never",
     ),
 )
 
@@ -341,3 +356,57 @@ def gate(z: NDArray, prediction: NDArray, variance: NDArray, limit: float | None
 def seeds_for(seed: Seed, runs: int, batched: bool) -> list[np.random.SeedSequence]:
     """Per-run seeds: ``seed``'s children for a batch, its own sequence for a single run."""
     return run_seeds(seed, runs) if batched else [root(seed)]
+
+
+class InnovationGate:
+    """The innovation gate and re-initiation every tracker applies, per run.
+
+    A measurement farther than ``limit`` predictive standard deviations from the prediction,
+    |z - x_pred| > limit sqrt(var), is not used: an outlier, or a target the filter has lost; the
+    filter coasts. ``reacquire_after`` such measurements in a row mean the filter is wrong: it is
+    re-initialised on the measurements, by two-point initiation (angle z, rate from the last two
+    measurements, acceleration 0 with the prior's std). NaN measurements neither count nor reset.
+    """
+
+    def __init__(self, runs: int, limit: float | None, reacquire_after: int | None):
+        self.limit = np.inf if limit is None else float(limit)
+        self.every = reacquire_after
+        self.misses = np.zeros(runs, dtype=np.int64)
+        self.z_prev = np.full(runs, np.nan)
+        self.z_age = np.ones(runs)
+        self.reinits = np.zeros(runs, dtype=np.int64)
+
+    def check(
+        self, z: NDArray, prediction: NDArray, variance: NDArray, live: NDArray[np.bool_]
+    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """(use, reinit): the runs whose z updates the filter, and those to re-initialise."""
+        finite = np.isfinite(z) & live
+        with np.errstate(invalid="ignore"):
+            gated = finite & (np.abs(z - prediction) > self.limit * np.sqrt(variance))
+        self.misses = np.where(gated, self.misses + 1, np.where(finite, 0, self.misses))
+        never = self.every is None
+        reinit = np.zeros_like(gated) if never else gated & (self.misses >= self.every)
+        self.misses = np.where(reinit, 0, self.misses)
+        self.reinits += reinit
+        return finite & ~gated, reinit
+
+    def initiation(
+        self, z: NDArray, sigma: float, h: float, accel_std: float
+    ) -> tuple[NDArray, NDArray]:
+        """Two-point initiation about z: mean (S, 3) and diagonal covariance (S, 3, 3)."""
+        dt = self.z_age * h
+        known = np.isfinite(self.z_prev)
+        mean = np.zeros((z.shape[0], 3))
+        mean[:, 0] = z
+        mean[:, 1] = np.where(known, (z - np.where(known, self.z_prev, 0.0)) / dt, 0.0)
+        var = np.zeros((z.shape[0], 3))
+        var[:, 0] = sigma**2
+        var[:, 1] = np.where(known, 2.0 * sigma**2 / dt**2, 0.0)
+        var[:, 2] = accel_std**2
+        return mean, var[:, :, None] * np.eye(3)
+
+    def seen(self, z: NDArray) -> None:
+        """Record this frame's measurements (after check and initiation)."""
+        finite = np.isfinite(z)
+        self.z_age = np.where(finite, 1.0, self.z_age + 1.0)
+        self.z_prev = np.where(finite, z, self.z_prev)

@@ -7,7 +7,9 @@ first row (a, b) hold their prior ``rls_prior``. A measurement farther than ``id
 predictive standard deviations from the filter's prediction (sqrt(prediction variance +
 meas_std^2)) is not fed to the identification (it is treated as missing there; the filter itself
 still weighs it): a validation gate, so that one gross outlier cannot throw (a, b) off for the
-forgetting factor's whole memory. Rows are divided by 8 h^3 (which leaves eq. (10)'s solution
+forgetting factor's whole memory. A sample missing from the feed (or gated out), in a gap shorter
+than a row, is replaced by the filter's predicted angle (``identify_fill: prediction``), so that
+the rows go on. Rows are divided by 8 h^3 (which leaves eq. (10)'s solution
 unchanged) so that the RLS works on x''' = a x'' + b in units of rad/s^3, well scaled at any h.
 ``estimator: ls`` is the paper's weighted least squares (recursive, with forgetting); ``iv``
 replaces it by instrumental variables whose instrument is the regressor six samples earlier
@@ -27,6 +29,10 @@ from numpy.typing import NDArray
 
 from .. import identify
 from .base import Option, _nullable, _pair, _positive
+
+#: The longest gap in the feed that is filled with the filter's prediction: one sample less than a
+#: regressor row's stencil (six samples), so that no row is built from predictions alone.
+FILL_MAX = 5
 
 #: The identification's options, declared by every tracker that identifies (a, b).
 OPTIONS = (
@@ -83,6 +89,14 @@ OPTIONS = (
         "predictive std",
         "validation gate of the identification's feed; null: feed everything",
     ),
+    Option(
+        "identify_fill",
+        "prediction",
+        {"enum": ["prediction", "skip"]},
+        "",
+        "a missing or gated sample of the feed (in a gap of at most 5): the filter's predicted "
+        "angle, or skip its rows",
+    ),
 )
 
 
@@ -111,11 +125,27 @@ class Identifier:
         self.a_bounds = opts["a_bounds"]
         self.b_bounds = opts["b_bounds"]
         self.scale = 1.0 / (8.0 * h**3)
+        self.fill = opts.get("identify_fill", "prediction") == "prediction"
+        self.gap = np.zeros(S, dtype=np.int64)
 
-    def feed(self, sample: NDArray[np.float64]) -> None:
-        """Take in the newest feed sample of every run and update (a, b)."""
+    def feed(self, sample: NDArray[np.float64], prediction: NDArray[np.float64]) -> None:
+        """Take in the newest feed sample of every run and update (a, b).
+
+        A missing sample (NaN) is the filter's ``prediction`` for it with ``identify_fill:
+        prediction``, in gaps of at most :data:`FILL_MAX` samples; with ``skip`` every row that
+        would use it is skipped, which under 10% dropouts inflates the spread of b about
+        tenfold on white noise alone (tests/test_faults.py), where the filled feed keeps it as
+        without dropouts.
+        """
         if not self.active:
             return
+        if self.fill:
+            # Only gaps shorter than a row are filled: across a longer one the prediction has
+            # drifted from the target, and a row mixing it with the measurements after the gap
+            # would throw (a, b) off; there the rows start again after the gap.
+            missing = np.isnan(sample)
+            self.gap = np.where(missing, self.gap + 1, 0)
+            sample = np.where(missing & (self.gap <= FILL_MAX), prediction, sample)
         self.window = np.roll(self.window, -1, axis=1)
         self.window[:, -1] = sample
         phi, lam = identify.regressor_row(self.window[:, 6:], self.h)

@@ -21,7 +21,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import identification
-from .base import Entry, Filter, Option, _pair, gate, linear_extrapolate, prior, transition
+from .base import (
+    Entry,
+    Filter,
+    InnovationGate,
+    Option,
+    _pair,
+    gate,
+    linear_extrapolate,
+    prior,
+    transition,
+)
 
 KALMAN_OPTIONS = (
     Option(
@@ -54,7 +64,7 @@ class KalmanFilter(Filter):
         if not self.ident.active:
             self._fixed_model = transition(a, b, self.h, self.q, opts["process_noise_model"])
         self._a_cached = None
-        self._innov_var = np.full(runs, np.nan)
+        self.gate = InnovationGate(runs, opts["innovation_gate"], opts["reacquire_after"])
         self._filters: list | None = None
         if engine == "filterpy":
             from filterpy.kalman import KalmanFilter as FilterpyKF
@@ -114,8 +124,8 @@ class KalmanFilter(Filter):
         self.prediction = np.where(self.live, self.m[:, 0], np.nan)
 
     def _update(self, z: NDArray[np.float64]) -> None:
-        seen = np.isfinite(z) & self.live
         innov_var = self.P[:, 0, 0] + self.R
+        seen, reinit = self.gate.check(z, self.m[:, 0], innov_var, self.live)
         fed = gate(z, self.m[:, 0], innov_var, self.opts.get("identify_gate"))
         if self._filters is not None:
             for s in np.flatnonzero(self.live):
@@ -133,9 +143,23 @@ class KalmanFilter(Filter):
             P_new = IKH @ P @ np.swapaxes(IKH, -1, -2) + R * K[:, :, None] * K[:, None, :]
             self.m = np.where(seen[:, None], m_new, m)
             self.P = np.where(seen[:, None, None], P_new, P)
+        if reinit.any():
+            m0, P0 = self.gate.initiation(
+                z, float(self.opts["meas_std"]), self.h, self.opts["prior_std"][2]
+            )
+            self.m = np.where(reinit[:, None], m0, self.m)
+            self.P = np.where(reinit[:, None, None], P0, self.P)
+            for s in np.flatnonzero(reinit) if self._filters is not None else ():
+                self._filters[s].x = m0[s].reshape(3, 1)
+                self._filters[s].P = P0[s].copy()
+        self.gate.seen(z)
         if self.opts.get("identify_from", "measurements") == "filtered":
             fed = self.m[:, 0]
-        self.ident.feed(np.where(self.live, fed, np.nan))
+        self.ident.feed(np.where(self.live, fed, np.nan), self.prediction)
+
+    def info(self) -> dict[str, Any]:
+        """Diagnostics per run: re-initialisations by the innovation gate."""
+        return {"reinits": self.gate.reinits.copy()}
 
     def _mean(self) -> NDArray[np.float64]:
         return self.m.copy()

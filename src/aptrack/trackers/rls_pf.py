@@ -31,8 +31,10 @@ from . import identification
 from .base import (
     Entry,
     Filter,
+    InnovationGate,
     Option,
     TrackResult,
+    _nullable,
     gate,
     linear_extrapolate,
     prior,
@@ -90,6 +92,14 @@ PF_OPTIONS = (
         {"oneOf": [{"type": "null"}, {"type": "number", "minimum": 0}]},
         "rad^2/s^5",
         "the PF's own process noise PSD; null: process_noise",
+    ),
+    Option(
+        "rescue_ess",
+        0.02,
+        _nullable({"type": "number", "exclusiveMinimum": 0, "maximum": 1}),
+        "fraction of N",
+        "an update leaving ESS below this N is redone as the Gaussian update of the predicted "
+        "cloud's moments, and the cloud redrawn; null: never",
     ),
 )
 
@@ -165,13 +175,19 @@ class NumpyPF(_PFBase):
         self.m = np.full((S, 3), np.nan)
         self.spread = np.zeros(S)
         self.resamples = np.zeros(S, dtype=np.int64)
+        self.rescues = np.zeros(S, dtype=np.int64)
+        self.gate = InnovationGate(S, opts["innovation_gate"], opts["reacquire_after"])
         self.noise_scale = np.sqrt(process_noise(opts) / self.h)
         # Systematic resampling needs one uniform; the others one per particle.
         self.n_uniforms = 1 if opts["resampling"] == "systematic" else N
 
     def info(self) -> dict[str, Any]:
-        """Diagnostics: resampling events per run."""
-        return {"resamples": self.resamples.copy()}
+        """Diagnostics per run: resampling events, collapse rescues, re-initialisations."""
+        return {
+            "resamples": self.resamples.copy(),
+            "rescues": self.rescues.copy(),
+            "reinits": self.gate.reinits.copy(),
+        }
 
     def _moments(self, runs: NDArray[np.bool_]) -> None:
         # logw is normalised at every point of the loop: the weights are its exponential.
@@ -203,7 +219,11 @@ class NumpyPF(_PFBase):
     def _update(self, z: NDArray[np.float64]) -> None:
         opts, live = self.opts, self.live
         sigma = float(opts["meas_std"])
-        seen = np.isfinite(z) & live
+        # The innovation gate and re-initiation (the kernel's: fastpf._update_one).
+        seen, reinit = self.gate.check(z, self.prediction, self.spread + sigma**2, live)
+        w_pred = np.exp(self.logw)
+        if reinit.any():
+            self._reinitialise(reinit, z, sigma)
         if seen.any():
             loglik = log_likelihood(
                 np.where(seen, z, 0.0)[:, None] - self.x[..., 0],
@@ -214,6 +234,11 @@ class NumpyPF(_PFBase):
             self.logw = np.where(
                 seen[:, None], particle.log_likelihood_update(self.logw, loglik), self.logw
             )
+        if opts["rescue_ess"] is not None and seen.any():
+            collapsed = seen & (particle.ess(self.logw) < opts["rescue_ess"] * self.N)
+            if collapsed.any():
+                self._rescue(collapsed, z, sigma, w_pred)
+        self.gate.seen(np.where(live, z, np.nan))
         w = np.exp(self.logw)
         # A batched BLAS product: several times faster than the equivalent einsum here.
         self.m = np.where(live[:, None], (w[:, None, :] @ self.x)[:, 0], np.nan)
@@ -249,10 +274,37 @@ class NumpyPF(_PFBase):
             fed = gate(z, self.prediction, self.spread + sigma**2, opts["identify_gate"])
         else:
             fed = self.m[:, 0]
-        self.ident.feed(np.where(live, fed, np.nan))
+        self.ident.feed(np.where(live, fed, np.nan), self.prediction)
 
     def _mean(self) -> NDArray[np.float64]:
         return self.m.copy()
+
+    def _reinitialise(self, runs: NDArray[np.bool_], z: NDArray, sigma: float) -> None:
+        """Two-point initiation of the flagged runs' clouds on their measurements."""
+        mean, cov = self.gate.initiation(z, sigma, self.h, self.opts["prior_std"][2])
+        std = np.sqrt(np.diagonal(cov, axis1=-2, axis2=-1))
+        for s in np.flatnonzero(runs):
+            e = self.streams[s][3].standard_normal((self.N, 3))
+            self.x[s] = mean[s] + std[s] * e
+            self.logw[s] = -np.log(self.N)
+
+    def _rescue(self, runs: NDArray[np.bool_], z: NDArray, sigma: float, w_pred: NDArray) -> None:
+        """The collapsed runs' update redone as the Gaussian update of the predicted moments."""
+        N = self.N
+        self.rescues += runs
+        for s in np.flatnonzero(runs):
+            w = w_pred[s] / w_pred[s].sum()
+            mp = w @ self.x[s]
+            d = self.x[s] - mp
+            P = (w[:, None] * d).T @ d
+            S = P[0, 0] + sigma**2
+            K = P[:, 0] / S
+            m = mp + K * (z[s] - mp[0])
+            P = P - np.outer(K, K) * S
+            P += (1e-30 + 1e-12 * np.trace(P)) * np.eye(3)
+            L = np.linalg.cholesky(P)
+            self.x[s] = m + self.streams[s][3].standard_normal((N, 3)) @ L.T
+            self.logw[s] = -np.log(N)
 
 
 class NumbaPF(_PFBase):
@@ -269,11 +321,8 @@ class NumbaPF(_PFBase):
         self._first = np.zeros(self.runs, dtype=bool)
 
     def info(self) -> dict[str, Any]:
-        """Diagnostics: resampling events and underflow fallbacks per run."""
-        return {
-            "resamples": self.state.counts[:, 0].copy(),
-            "log_fallbacks": self.state.counts[:, 1].copy(),
-        }
+        """Diagnostics per run: resampling events, underflow fallbacks, rescues, re-inits."""
+        return _counters(self.state.counts)
 
     def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
         st = self.state
@@ -337,7 +386,7 @@ def _series_numba(
     predicted = np.empty((S, T))
     filtered = np.empty((S, T, 3))
     used = np.empty((S, T, 2))
-    counts = np.zeros((S, 2), dtype=np.int64)
+    counts = np.zeros((S, fastpf.N_COUNTS), dtype=np.int64)
     p0 = np.ascontiguousarray(pf.ident.rls.P[0])
     theta0 = np.ascontiguousarray(pf.ident.theta[0])
     for s in range(S):
@@ -355,8 +404,18 @@ def _series_numba(
             filtered[s],
             used[s],
         )
-    info = {"resamples": counts[:, 0].copy(), "log_fallbacks": counts[:, 1].copy()}
-    return TrackResult(predicted, filtered, used, info)
+    return TrackResult(predicted, filtered, used, _counters(counts))
+
+
+def _counters(counts: NDArray[np.int64]) -> dict[str, NDArray[np.int64]]:
+    from .. import fastpf
+
+    return {
+        "resamples": counts[:, fastpf.C_RESAMPLES].copy(),
+        "log_fallbacks": counts[:, fastpf.C_FALLBACKS].copy(),
+        "rescues": counts[:, fastpf.C_RESCUES].copy(),
+        "reinits": counts[:, fastpf.C_REINITS].copy(),
+    }
 
 
 def _propagate(
