@@ -90,7 +90,7 @@ _DEFAULTS = {
     "interpolation": "quintic_smoothing",  # see the module docstring
     "residual_m": 5.0,  # rms residual of the fit at the fixes, m: ADS-B's ~5 m position resolution
     "max_gap_s": 5.0,  # longest gap between fixes a window may hold, s: a few missed 1 s fixes
-    "outlier_m": 500.0,  # a fix this far from the chord of its neighbours is a decoding error, m
+    "outlier_m": 500.0,  # a fix this far off the chord of its neighbours is dropped, m
     "min_elevation_deg": 10.0,  # the part of a pass a ground terminal can use above its horizon
     "pass": 0,
     "search_days": 3.0,  # how far after the epoch passes are searched, days
@@ -305,9 +305,11 @@ def _fit_fixes(
 def _drop_outliers(tf: np.ndarray, enu: np.ndarray, limit: float) -> np.ndarray:
     """Mask of the fixes kept: repeatedly drop the fix farthest from its neighbours' chord.
 
-    A decoding error (a jump of kilometres, seen in some samples' altitudes) would otherwise pull
-    the smoothing spline along with it, its whole residual budget spent on one point. Real motion
-    departs from the chord by a dt^2 / 8: under 100 m for 3 g and 5 s between fixes.
+    Such a fix is a decoding error (altitude jumps of kilometres in some samples) or a fix whose
+    time stamp is seconds off (in belevingsvlucht, 28 fixes sit ~700 m ahead of their neighbours,
+    where the aircraft would be 4-5 s later); kept, it would pull the smoothing spline along with
+    it, its residual budget spent on one point. Real motion departs from the chord by a dt^2 / 8:
+    under 100 m for 3 g and 5 s between fixes.
     """
     keep = np.ones(tf.size, dtype=bool)
     while keep.sum() >= 3:
