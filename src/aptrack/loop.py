@@ -1,0 +1,652 @@
+"""The closed pointing loop of Sec. 3's test bed: camera, tracker and gimbal servo, frame by frame.
+
+The paper's tracking system follows a laser spot with a camera of "3 mrad field of view in fine
+tracking"; nothing in the text says what sits between the estimate and the beam. This module
+supplies the loop, per axis, so that the tracker's error becomes a pointing error with a servo's
+lag, a camera's latency and field of view, and an acquisition at the start.
+
+Gimbal (per axis): motor and load, with the drive's command u scaled as the no-load speed it gives
+(rad/s) and T the mechanical time constant,
+
+    T theta'' + theta' = u,        G(s) = theta(s) / u(s) = 1 / (s (T s + 1)).
+
+Controller: a two-degree-of-freedom PD run digitally at the servo rate (period Delta = h / n, n
+updates per camera frame h), on the encoder angle theta and the gyro rate omega = theta':
+
+    u_j = Kp (r - theta_j) + Kv (r' - omega_j) + r'            (feed-forward on)
+    u_j = Kp (r - theta_j) - Kv omega_j                        (position only: r' = 0)
+
+r and r' are the position and rate set-points from the tracker, held over each frame. The rate
+set-point enters twice: into the rate loop (Kv (r' - omega)) and through the plant's inverse at
+constant speed (+r', the u that holds theta' = r' in the steady state), so that a constant-rate
+target is followed with no steady error (the position-only loop lags it by r' (1 + Kv) / Kp).
+The closed loop from r is the second-order system
+
+    theta / r = Kp / (T s^2 + (1 + Kv) s + Kp) = wn^2 / (s^2 + 2 zeta wn s + wn^2),
+    Kp = T wn^2,  Kv = 2 zeta wn T - 1,
+
+whose -3 dB bandwidth is wb = wn sqrt(1 - 2 zeta^2 + sqrt(4 zeta^4 - 4 zeta^2 + 2)); wn follows
+from the stated ``bandwidth_hz`` and ``damping``. The digital gains K = (Kp, Kv) are placed by
+Ackermann's formula (``control.acker``) on the plant discretised over Delta with the drive's
+command held (``control.c2d``, zoh), so that the digital loop's poles are exactly exp(p Delta)
+for the continuous design's poles p. One frame of the loop is n sub-steps,
+
+    x_(j+1) = (Phi - Gamma K) x_j + Gamma K_c c,   x = (theta, omega),  c = (r, r'),
+
+K_c = (Kp, 1 + Kv) (feed-forward) or (Kp) (position only), and the frame-rate system
+(:func:`servo`, dt = h, the command c held over each frame) is its n-fold product,
+A = (Phi - Gamma K)^n, B = sum_(i<n) (Phi - Gamma K)^i Gamma K_c, y = theta. Margins are those of
+the loop broken at the drive's command, L(z) = K (zI - Phi)^-1 Gamma.
+
+Limits: the drive's command is clipped to [omega_j - T a_max, omega_j + T a_max] (the
+acceleration theta'' = (u - omega) / T, a current limit) and to [-omega_max, omega_max] (the
+speed u tends to, a voltage limit). With u held over a sub-step theta'' decays and theta' moves
+monotonically from omega_j toward u, so |theta''| <= a_max and |theta'| <= omega_max hold at every
+instant, not only at the samples.
+
+Camera (fixed to the gimbal): at frame k it sees the spot's offset from the boresight,
+o_k = truth_k - p_k (p the pointing), while |o_k| <= ``fov_camera`` (two axes: the radial offset
+sqrt((dA cos E_p)^2 + dE^2), E_p the boresight's elevation), and measures it with white noise
+v_k ~ N(0, meas_std^2) per axis (on the angles, as the open loop's sensor). The measurement reaches
+the tracker ``latency_frames`` = L frames later. The tracker tracks the *target* angle, so it is
+fed the encoder's pointing at the exposure plus the measured offset, y_k = p_k + o_k + v_k (the
+encoder taken as exact against the camera); outside the field of view it is fed NaN and coasts,
+and it re-acquires when the spot comes back.
+
+Command: at frame k the tracker has just been given y_(k-L); the set-point is its state carried by
+its own model to the time the command acts, c_k = extrapolate((L + 1/2) h)[angle, rate]: the
+centre of the frame over which c_k is held (a held set-point equal to the target at mid-frame
+leaves no sampled lag on a ramp; one at the frame's start lags it by h / 2). With
+``latency_compensation`` off the set-point is the tracker's stale one-step prediction (the angle
+``predict()`` returns, with the predicted rate). Before the tracker's hand-over (its first
+measurement) and before ``startup_s`` the gimbal holds its initial pointing, truth_0 +
+``initial_offset``. ``method="oracle"`` commands the true angle and rate at mid-frame (from the
+truth's samples: (truth_k + truth_(k+1)) / 2 and (truth_(k+1) - truth_k) / h, exact to O(h^2)),
+with no latency but the same start-up hold and servo: the floor the servo's own lag sets.
+
+Random numbers: ``np.random.SeedSequence(seed)`` spawns (camera, tracker); run i (leading axes of
+``truth`` flattened in C order; a (T,) truth is run 0) draws its camera noise from the i-th child
+of the camera stream ((axes, T) normals, azimuth first), and the tracker is made with the tracker
+stream for all rows (run i's axis a is row i * axes + a). So a run's numbers do not depend on how
+many runs are batched with it, and a single run is run 0 of a batch.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import optimize
+
+Seed = int | np.random.SeedSequence | np.random.Generator
+
+#: The loop's defaults (config ``loop`` section), SI units; reasons in config/config.yaml.
+DEFAULTS: dict[str, Any] = {
+    "bandwidth_hz": 5.0,
+    "damping": 0.7071,
+    "time_constant_s": 0.1,
+    "servo_rate_hz": 1000.0,
+    "feedforward": True,
+    "latency_frames": 1,
+    "latency_compensation": True,
+    "fov_camera": 5.0e-3,
+    "startup_s": 0.2,
+    "initial_offset": 1.0e-3,
+    "rate_limit": 1.0,
+    "accel_limit": 5.0,
+    "meas_std": 2.0e-4,
+}
+#: The keywords that shape the servo (the rest of :data:`DEFAULTS` act in :func:`simulate`).
+SERVO_KEYS = ("bandwidth_hz", "damping", "time_constant_s", "servo_rate_hz", "feedforward")
+#: Keywords of :func:`simulate` that are not passed to the tracker.
+LOOP_KEYS = (*DEFAULTS, "tracker_meas_std", "camera_noise")
+ORACLE = "oracle"
+
+
+def _servo_options(params: dict[str, Any]) -> dict[str, Any]:
+    opts = {k: params.get(k, DEFAULTS[k]) for k in SERVO_KEYS}
+    for key in ("bandwidth_hz", "time_constant_s", "servo_rate_hz", "damping"):
+        value = float(opts[key])
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{key} must be finite and positive, got {opts[key]!r}")
+        opts[key] = value
+    opts["feedforward"] = bool(opts["feedforward"])
+    return opts
+
+
+def natural_frequency(bandwidth_hz: float, damping: float) -> float:
+    """Natural frequency wn (rad/s) of wn^2 / (s^2 + 2 zeta wn s + wn^2) with that -3 dB bandwidth.
+
+    wb = wn sqrt(1 - 2 zeta^2 + sqrt(4 zeta^4 - 4 zeta^2 + 2)), solved for wn.
+    """
+    z2 = damping**2
+    ratio = np.sqrt(1.0 - 2.0 * z2 + np.sqrt(4.0 * z2**2 - 4.0 * z2 + 2.0))
+    return float(2.0 * np.pi * bandwidth_hz / ratio)
+
+
+def _continuous_poles(wn: float, damping: float) -> NDArray[np.complex128]:
+    if damping < 1.0:
+        wd = wn * np.sqrt(1.0 - damping**2)
+        return np.array([-damping * wn + 1j * wd, -damping * wn - 1j * wd])
+    root = wn * np.sqrt(damping**2 - 1.0)
+    return np.array([-damping * wn + root, -damping * wn - root], dtype=complex)
+
+
+@dataclass(frozen=True)
+class ServoDesign:
+    """The servo's design and its matrices.
+
+    Attributes
+    ----------
+    h : frame period, s.
+    substeps : servo updates per frame n; the servo period is h / n.
+    time_constant_s : the plant's mechanical time constant T, s.
+    wn : the design's natural frequency, rad/s.
+    damping : the design's damping ratio zeta.
+    gains : (Kp, Kv) of the digital loop (1/s, dimensionless).
+    plant : the plant discretised over h / n, (theta, omega) state, the drive's command u input.
+    phi_cl, gamma_cl : the sub-step closed loop, x_(j+1) = phi_cl x_j + gamma_cl c.
+    k_command : K_c, the drive's command per unit set-point, u = K_c c - K x.
+    A, B : the frame-rate closed loop, x_(k+1) = A x_k + B c_k.
+    feedforward : whether c = (r, r') (True) or c = (r) (False).
+    """
+
+    h: float
+    substeps: int
+    time_constant_s: float
+    wn: float
+    damping: float
+    gains: NDArray[np.float64]
+    plant: control.StateSpace
+    phi_cl: NDArray[np.float64]
+    gamma_cl: NDArray[np.float64]
+    k_command: NDArray[np.float64]
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    feedforward: bool
+
+
+def design(h: float, **params: Any) -> ServoDesign:
+    """Design the per-axis servo for frame period ``h`` (keywords of :data:`SERVO_KEYS`).
+
+    The plant G(s) = 1 / (s (T s + 1)) is discretised over the servo period Delta = h / n
+    (n = max(1, round(h servo_rate_hz)), the drive's command held: ``control.c2d``, zoh); the PD
+    gains place the digital loop's poles at exp(p Delta), p the poles of
+    wn^2 / (s^2 + 2 zeta wn s + wn^2) with the stated bandwidth (``control.acker``); the frame-rate
+    matrices are the n-fold product of the sub-step (module docstring).
+    """
+    opts = _servo_options(params)
+    h = float(h)
+    n = max(1, round(h * opts["servo_rate_hz"]))
+    dt = h / n
+    T = opts["time_constant_s"]
+    zeta = opts["damping"]
+    wn = natural_frequency(opts["bandwidth_hz"], zeta)
+    # Plant: state (theta, omega), T omega' = u - omega.
+    plant_c = control.ss([[0.0, 1.0], [0.0, -1.0 / T]], [[0.0], [1.0 / T]], [[1.0, 0.0]], [[0.0]])
+    plant = control.c2d(plant_c, dt, "zoh")
+    phi, gamma = np.asarray(plant.A), np.asarray(plant.B)
+    poles_d = np.exp(_continuous_poles(wn, zeta) * dt)
+    K = np.real(np.asarray(control.acker(phi, gamma, poles_d))).reshape(1, 2)
+    kp, kv = K[0]
+    k_command = np.array([[kp, 1.0 + kv]]) if opts["feedforward"] else np.array([[kp]])
+    phi_cl = phi - gamma @ K
+    gamma_cl = gamma @ k_command
+    A = np.eye(2)
+    B = np.zeros_like(gamma_cl)
+    for _ in range(n):  # A = phi_cl^n, B = sum_(i<n) phi_cl^i gamma_cl
+        B = phi_cl @ B + gamma_cl
+        A = phi_cl @ A
+    return ServoDesign(
+        h=h,
+        substeps=n,
+        time_constant_s=T,
+        wn=wn,
+        damping=zeta,
+        gains=np.array([kp, kv]),
+        plant=plant,
+        phi_cl=phi_cl,
+        gamma_cl=gamma_cl,
+        k_command=k_command,
+        A=A,
+        B=B,
+        feedforward=opts["feedforward"],
+    )
+
+
+def servo(h: float, **params: Any) -> control.StateSpace:
+    """The gimbal servo of one axis as a discrete system at the frame rate (dt = h).
+
+    Parameters
+    ----------
+    h
+        Frame period, s. The command is held over each frame (the servo integrates at
+        ``servo_rate_hz`` inside it).
+    **params
+        The loop's keywords (:data:`DEFAULTS`); those that do not shape the servo are ignored:
+        ``bandwidth_hz`` (closed-loop -3 dB bandwidth of the position channel, Hz), ``damping``,
+        ``time_constant_s`` (the plant's mechanical time constant T, s), ``servo_rate_hz``,
+        ``feedforward``.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs: the position set-point r (rad) and, with ``feedforward``, the rate set-point r'
+        (rad/s); output: the pointing angle (rad); state (angle, rate), from rest at 0. The
+        rate set-point enters the rate loop and the plant's inverse (module docstring).
+    """
+    d = design(h, **params)
+    inputs = ["position", "rate"] if d.feedforward else ["position"]
+    return control.ss(
+        d.A,
+        d.B,
+        [[1.0, 0.0]],
+        np.zeros((1, d.B.shape[1])),
+        d.h,
+        inputs=inputs,
+        outputs=["pointing"],
+        states=["angle", "rate"],
+        name="servo",
+    )
+
+
+def discrete_bandwidth(sys: control.StateSpace, dbdrop: float = -3.0) -> float:
+    """First frequency (rad/s) where a discrete SISO system's gain is ``dbdrop`` below its DC gain.
+
+    ``control.bandwidth`` (0.10.2) evaluates a discrete system at z = j w instead of
+    z = exp(j w dt), so it is wrong (or fails) for discrete systems; this bisects |H(exp(j w dt))|.
+    Returns inf if the gain never drops that far below the Nyquist frequency.
+    """
+    dt = float(sys.dt)
+    level = abs(float(np.real(sys.dcgain()))) * 10.0 ** (dbdrop / 20.0)
+
+    def excess(w: float) -> float:
+        return float(abs(complex(sys(np.exp(1j * w * dt))))) - level
+
+    w = np.geomspace(1e-4, 1.0, 400) * np.pi / dt
+    gain = np.array([excess(x) for x in w])
+    below = np.flatnonzero(gain < 0)
+    if below.size == 0:
+        return float("inf")
+    i = below[0]
+    return float(optimize.brentq(excess, w[i - 1], w[i], xtol=1e-12))
+
+
+def _damping_from_overshoot(overshoot_pct: float) -> float:
+    """Damping of the second-order step with that overshoot: -ln(OS) / sqrt(pi^2 + ln(OS)^2)."""
+    if overshoot_pct <= 0:
+        return float("nan")
+    log_os = np.log(overshoot_pct / 100.0)
+    return float(-log_os / np.hypot(np.pi, log_os))
+
+
+def servo_summary(h: float, **params: Any) -> dict[str, float]:
+    """The servo's design and its measured bandwidth, margins and step response (position channel).
+
+    Parameters
+    ----------
+    h
+        Frame period, s.
+    **params
+        As :func:`servo`.
+
+    Returns
+    -------
+    dict
+        ``design_bandwidth_hz``, ``design_damping``, ``natural_frequency_hz``, ``time_constant_s``,
+        ``servo_rate_hz`` (actual: n / h), ``kp`` (1/s), ``kv``; measured on the frame-rate
+        system from the position set-point: ``bandwidth_hz`` (-3 dB), ``damping`` (of the
+        frame-rate poles, log(z) / h), ``damping_from_overshoot`` (the second-order zeta with
+        that step overshoot), ``overshoot_pct``, ``rise_time_s`` (10-90 %),
+        ``settling_time_s`` (2 %), ``peak_time_s``; of the loop broken at the drive's command:
+        ``gain_margin_db``, ``phase_margin_deg``, ``phase_crossover_hz``, ``gain_crossover_hz``,
+        ``delay_margin_s`` (the pure delay that would use up the phase margin, PM / w_c); the PD on
+        the gyro's rate keeps the digital loop's phase above -180 deg up to Nyquist, so the gain
+        margin is infinite (unmodelled lags, such as a computation delay, set a real one);
+        ``ramp_lag_s``: the steady error on a constant-rate target per unit rate, commanded
+        at mid-frame as :func:`simulate` does (with feed-forward, the rate set-point too).
+    """
+    d = design(h, **params)
+    sys = servo(h, **params)
+    pos = sys[0, 0]
+    loop_gain = control.ss(d.plant.A, d.plant.B, d.gains.reshape(1, 2), [[0.0]], d.plant.dt)
+    gm, pm, wcg, wcp = control.margin(loop_gain)
+    poles = np.log(control.poles(sys).astype(complex)) / h
+    dominant = poles[np.argmax(poles.real)]
+    t_end = max(10.0 / (d.damping * d.wn), 40 * h)
+    steps = int(np.ceil(t_end / h))
+    t = np.arange(steps) * h
+    info = control.step_info(pos, T=t)
+    # Ramp of unit rate commanded at mid-frame; steady error at the samples per unit rate.
+    c = np.vstack([t + h / 2, np.ones_like(t)]) if d.feedforward else (t + h / 2)[None]
+    ramp = np.ravel(control.forced_response(sys, t, c).outputs)
+    return {
+        "design_bandwidth_hz": float(params.get("bandwidth_hz", DEFAULTS["bandwidth_hz"])),
+        "design_damping": d.damping,
+        "natural_frequency_hz": d.wn / (2 * np.pi),
+        "time_constant_s": d.time_constant_s,
+        "servo_rate_hz": d.substeps / h,
+        "kp": float(d.gains[0]),
+        "kv": float(d.gains[1]),
+        "bandwidth_hz": discrete_bandwidth(pos) / (2 * np.pi),
+        "damping": float(-dominant.real / abs(dominant)),
+        "damping_from_overshoot": _damping_from_overshoot(float(info["Overshoot"])),
+        "overshoot_pct": float(info["Overshoot"]),
+        "rise_time_s": float(info["RiseTime"]),
+        "settling_time_s": float(info["SettlingTime"]),
+        "peak_time_s": float(info["PeakTime"]),
+        "gain_margin_db": float(20 * np.log10(gm)) if np.isfinite(gm) else float("inf"),
+        "phase_margin_deg": float(pm),
+        "phase_crossover_hz": float(wcg / (2 * np.pi)),
+        "gain_crossover_hz": float(wcp / (2 * np.pi)),
+        "delay_margin_s": float(np.deg2rad(pm) / wcp),
+        "ramp_lag_s": float(t[-1] - ramp[-1]),
+    }
+
+
+@dataclass
+class LoopResult:
+    """One closed-loop simulation.
+
+    Attributes
+    ----------
+    truth : the true angles, shaped as ``pointing``, rad.
+    pointing : (..., T) or, with two axes, (..., 2, T): the gimbal's angle at each frame, rad.
+    error : truth - pointing, same shape, rad.
+    visible : (..., T) bool: frames at which the spot was inside the camera's field of view.
+    command : (..., inputs, T) or (..., 2, inputs, T): the servo's input (position set-point,
+        rad, and with feed-forward the rate set-point, rad/s), held over each frame.
+    seconds : wall-clock time spent in the tracker's calls (``tracker``) and in the rest of the
+        loop (``loop``: camera, command, servo), for the cost per frame; not data.
+    """
+
+    truth: NDArray[np.float64]
+    pointing: NDArray[np.float64]
+    error: NDArray[np.float64]
+    visible: NDArray[np.bool_]
+    command: NDArray[np.float64]
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def radial(self) -> NDArray[np.float64]:
+        """(..., T) radial error sqrt((dA cos E)^2 + dE^2), E the true elevation (two axes only)."""
+        if self.truth.ndim < 2 or self.truth.shape[-2] != 2 or self.visible.ndim == self.truth.ndim:
+            raise ValueError("the radial error needs a two-axis simulation")
+        cos_e = np.cos(self.truth[..., 1, :])
+        return np.hypot(self.error[..., 0, :] * cos_e, self.error[..., 1, :])
+
+
+def _root_seed(seed: Seed) -> np.random.SeedSequence:
+    if isinstance(seed, np.random.Generator):
+        seed = seed.bit_generator.seed_seq
+    if isinstance(seed, np.random.SeedSequence):
+        # A copy, so that spawning does not change the caller's sequence (spawn is stateful).
+        return np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key)
+    return np.random.SeedSequence(seed)
+
+
+def _default_make(method: str, h: float, **kwargs: Any):
+    from . import trackers
+
+    return trackers.make(method, h, **kwargs)
+
+
+def _clipped_substeps(
+    d: ServoDesign, x: NDArray, c: NDArray, rate_limit: float, accel_limit: float
+) -> NDArray:
+    """One frame of n servo sub-steps with the drive's command clipped (rows of x: (theta, omega)).
+
+    u_j = K_c c - K x_j, clipped to [omega_j - T a_max, omega_j + T a_max], then to
+    [-omega_max, omega_max]; x_(j+1) = Phi x_j + Gamma u_j.
+    """
+    phi = np.asarray(d.plant.A)
+    gamma = np.asarray(d.plant.B)[:, 0]
+    K = np.array([d.gains[0], d.gains[1]])
+    u_set = c @ d.k_command[0]
+    T = d.time_constant_s
+    for _ in range(d.substeps):
+        omega = x[:, 1]
+        u = u_set - x @ K
+        u = np.clip(u, omega - T * accel_limit, omega + T * accel_limit)
+        u = np.clip(u, -rate_limit, rate_limit)
+        x = x @ phi.T + u[:, None] * gamma
+    return x
+
+
+def _substep_stack(d: ServoDesign) -> tuple[NDArray, NDArray]:
+    """(Phi_cl^j, sum_(i<j) Phi_cl^i Gamma_cl) for j = 0 ... n-1: the sub-step states in one go."""
+    n = d.substeps
+    P = np.empty((n, 2, 2))
+    G = np.empty((n, 2, d.gamma_cl.shape[1]))
+    P[0], G[0] = np.eye(2), 0.0
+    for j in range(1, n):
+        P[j] = d.phi_cl @ P[j - 1]
+        G[j] = d.phi_cl @ G[j - 1] + d.gamma_cl
+    return P, G
+
+
+def _servo_step(
+    d: ServoDesign,
+    stack: tuple[NDArray, NDArray] | None,
+    x: NDArray,
+    c: NDArray,
+    rate_limit: float,
+    accel_limit: float,
+) -> NDArray:
+    """One frame of the servo for rows x (N, 2) under held commands c (N, inputs).
+
+    Without limits: x A^T + c B^T. With limits: the unclipped sub-step states are computed at
+    once; rows whose drive command would leave a limit at some sub-step are re-run with clipping.
+    """
+    x_next = x @ d.A.T + c @ d.B.T
+    if stack is None:
+        return x_next
+    P, G = stack
+    xs = np.einsum("jab,nb->jna", P, x) + np.einsum("jab,nb->jna", G, c)  # (n, N, 2)
+    u = (c @ d.k_command[0])[None] - xs @ d.gains
+    omega = xs[..., 1]
+    bad = (np.abs(u - omega) > d.time_constant_s * accel_limit) | (np.abs(u) > rate_limit)
+    rows = np.flatnonzero(bad.any(axis=0))
+    if rows.size:
+        x_next[rows] = _clipped_substeps(d, x[rows], c[rows], rate_limit, accel_limit)
+    return x_next
+
+
+def _oracle_commands(truth: NDArray, h: float) -> tuple[NDArray, NDArray]:
+    """The true angle and rate at mid-frame, t_k + h/2, from the truth's samples (..., T)."""
+    if truth.shape[-1] < 2:
+        return truth.copy(), np.zeros_like(truth)
+    rate = np.diff(truth, axis=-1) / h
+    rate = np.concatenate([rate, rate[..., -1:]], axis=-1)
+    angle = truth + rate * (h / 2)
+    return angle, rate
+
+
+def simulate(
+    truth: ArrayLike,
+    h: float,
+    method: str,
+    *,
+    seed: Seed,
+    elevation: ArrayLike | None = None,
+    _make: Callable[..., Any] | None = None,
+    **params: Any,
+) -> LoopResult:
+    """Run the closed pointing loop: camera, tracker and servo stepped together, frame by frame.
+
+    Parameters
+    ----------
+    truth
+        (T,) or (runs, T): the true angle of one axis (azimuth), rad, at frames t_k = k h.
+    h
+        Frame period, s.
+    method
+        A tracker of :func:`aptrack.trackers.make`, or ``"oracle"`` (the true angle and rate at
+        the time the command acts, no latency).
+    seed
+        int, SeedSequence or Generator: the camera's noise and the tracker's draws (module
+        docstring).
+    elevation
+        Same shape as ``truth``: the second axis (elevation), rad. Both axes are run and the
+        camera's gate is the radial offset.
+    _make
+        Internal: the tracker factory, ``_make(method, h, runs=, seed=, **tracker options)``;
+        None = :func:`aptrack.trackers.make` (tests inject a stand-in).
+    **params
+        The loop's keywords (:data:`DEFAULTS`; ``inf`` = no gate or limit):
+        ``bandwidth_hz``, ``damping``, ``time_constant_s``, ``servo_rate_hz``, ``feedforward``
+        (servo, :func:`servo`); ``latency_frames`` (int >= 0), ``latency_compensation`` (bool),
+        ``fov_camera`` (half-angle, rad), ``startup_s`` (s), ``initial_offset`` (rad: pointing at
+        t = 0 minus truth; a scalar for every axis or one value per axis), ``rate_limit``
+        (rad/s), ``accel_limit`` (rad/s^2), ``meas_std`` (the camera's noise, rad; the tracker
+        is told the same unless ``tracker_meas_std`` is given), ``camera_noise`` (the noise
+        itself, rad, instead of drawing it: the shape of ``truth``, or with ``elevation`` that
+        shape with an axis of 2 (azimuth, elevation) before time; e.g. the open loop's
+        measurements minus the truth, to pair the two loops). Every other keyword (and
+        ``engine``) is passed to the tracker.
+
+    Returns
+    -------
+    LoopResult
+    """
+    opts = {k: params.pop(k, v) for k, v in DEFAULTS.items()}
+    tracker_meas_std = params.pop("tracker_meas_std", None)
+    camera_noise = params.pop("camera_noise", None)
+    tracker_opts = params
+    tracker_opts["meas_std"] = float(
+        opts["meas_std"] if tracker_meas_std is None else tracker_meas_std
+    )
+    h = float(h)
+    L = int(opts["latency_frames"])
+    if L < 0 or opts["latency_frames"] != L:
+        raise ValueError(
+            f"latency_frames must be a whole number >= 0, got {opts['latency_frames']!r}"
+        )
+    fov = float(opts["fov_camera"])
+    rate_limit, accel_limit = float(opts["rate_limit"]), float(opts["accel_limit"])
+    for key, value in (
+        ("fov_camera", fov),
+        ("rate_limit", rate_limit),
+        ("accel_limit", accel_limit),
+    ):
+        if not value > 0:
+            raise ValueError(f"{key} must be positive (inf = none), got {value!r}")
+
+    # Shapes: Y (R, A, T) with R runs, A axes.
+    truth = np.asarray(truth, dtype=float)
+    two_axes = elevation is not None
+    axes = [truth] + ([np.asarray(elevation, dtype=float)] if two_axes else [])
+    if two_axes and axes[1].shape != truth.shape:
+        raise ValueError(f"elevation {axes[1].shape} must have truth's shape {truth.shape}")
+    lead = truth.shape[:-1]
+    n_frames = truth.shape[-1]
+    R = int(np.prod(lead, dtype=int))
+    A = len(axes)
+    Y = np.stack([a.reshape(R, n_frames) for a in axes], axis=1)  # (R, A, T)
+
+    root = _root_seed(seed)
+    camera_root, tracker_root = root.spawn(2)
+    if camera_noise is None:
+        noise = np.stack(
+            [np.random.default_rng(s).standard_normal((A, n_frames)) for s in camera_root.spawn(R)]
+        ) * float(opts["meas_std"])
+    else:
+        noise = np.asarray(camera_noise, dtype=float)
+        noise = (noise if two_axes else noise[..., None, :]).reshape(R, A, n_frames)
+
+    d = design(h, **opts)
+    stack = None if np.isinf(rate_limit) and np.isinf(accel_limit) else _substep_stack(d)
+    n_in = d.B.shape[1]
+    offset0 = np.broadcast_to(np.asarray(opts["initial_offset"], dtype=float), (A,))
+    hold = Y[:, :, 0] + offset0  # (R, A): the initial pointing, held until the first command
+    x = np.zeros((R * A, 2))
+    x[:, 0] = hold.ravel()
+    start_frame = int(np.ceil(float(opts["startup_s"]) / h - 1e-9))
+
+    oracle = method == ORACLE
+    if oracle:
+        o_angle, o_rate = _oracle_commands(Y, h)
+        f = None
+    else:
+        make = _default_make if _make is None else _make
+        f = make(method, h, runs=R * A, seed=tracker_root, **tracker_opts)
+    compensate = bool(opts["latency_compensation"])
+    dt_command = (L + 0.5) * h
+
+    pointing = np.empty((R, A, n_frames))
+    visible = np.empty((R, n_frames), dtype=bool)
+    command = np.empty((R, A, n_in, n_frames))
+    measured = np.full((R, A, n_frames), np.nan)
+    t_tracker = 0.0
+    t0 = time.perf_counter()
+    for k in range(n_frames):
+        p = x[:, 0].reshape(R, A)
+        pointing[:, :, k] = p
+        # Camera: the spot's true offset gates; the tracker is fed pointing + measured offset.
+        off = Y[:, :, k] - p
+        radial = np.hypot(off[:, 0] * np.cos(p[:, 1]), off[:, 1]) if A == 2 else np.abs(off[:, 0])
+        seen = radial <= fov
+        visible[:, k] = seen
+        measured[:, :, k] = np.where(seen[:, None], p + off + noise[:, :, k], np.nan)
+        # Command for the frame [t_k, t_(k+1)).
+        if oracle:
+            angle, rate = o_angle[:, :, k].ravel(), o_rate[:, :, k].ravel()
+        elif k >= L:
+            t1 = time.perf_counter()
+            f.update(measured[:, :, k - L].ravel())
+            if compensate:
+                state = f.extrapolate(dt_command)
+                angle, rate = state[:, 0], state[:, 1]
+            prediction = f.predict()
+            if not compensate:
+                angle, rate = prediction, f.mean[:, 1]
+            t_tracker += time.perf_counter() - t1
+        else:
+            angle = rate = np.full(R * A, np.nan)
+        act = np.isfinite(angle) & (k >= start_frame)
+        c = np.empty((R * A, n_in))
+        c[:, 0] = np.where(act, angle, hold.ravel())
+        if n_in == 2:
+            c[:, 1] = np.where(act, rate, 0.0)
+        command[:, :, :, k] = c.reshape(R, A, n_in)
+        x = _servo_step(d, stack, x, c, rate_limit, accel_limit)
+    total = time.perf_counter() - t0
+
+    def shaped(a: NDArray) -> NDArray:
+        """(R, A, ...) to (*lead, A, ...) with two axes, (*lead, ...) with one."""
+        a = a if two_axes else a[:, 0]
+        return a.reshape(*lead, *a.shape[1:])
+
+    return LoopResult(
+        truth=shaped(Y),
+        pointing=shaped(pointing),
+        error=shaped(Y - pointing),
+        visible=visible.reshape(*lead, n_frames),
+        command=shaped(command),
+        seconds={"tracker": t_tracker, "loop": total - t_tracker, "frames": float(n_frames)},
+    )
+
+
+def frame_cost(
+    runs: int = 100, frames: int = 500, h: float = 0.02, *, two_axes: bool = True, **params: Any
+) -> float:
+    """The loop's own cost per frame (camera, command, servo; no tracker), s, for ``runs`` runs.
+
+    Runs :func:`simulate` with ``method="oracle"`` on a smooth synthetic path and returns its
+    wall-clock time per frame (the smallest of three repeats). Loop keywords as in
+    :func:`simulate`; the limits and the gate are the defaults unless given.
+    """
+    t = np.arange(frames) * h
+    truth = np.broadcast_to(0.3 + 0.02 * np.sin(0.5 * t), (runs, frames))
+    elevation = np.broadcast_to(0.4 + 0.01 * np.cos(0.3 * t), (runs, frames)) if two_axes else None
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        simulate(truth, h, ORACLE, seed=0, elevation=elevation, **params)
+        best = min(best, time.perf_counter() - t0)
+    return best / frames
