@@ -277,6 +277,25 @@ def discrete_bandwidth(sys: control.StateSpace, dbdrop: float = -3.0) -> float:
     return float(optimize.brentq(excess, w[i - 1], w[i], xtol=1e-12))
 
 
+def loop_margins(loop_gain: control.StateSpace) -> tuple[float, float, float, float]:
+    """Gain margin (ratio), phase margin (deg) and their crossovers (rad/s) of a discrete loop.
+
+    ``control.margin``'s default ("poly") method misses, or invents, crossings of a sampled loop
+    near the Nyquist frequency, so the margins are found on its frequency response up to Nyquist
+    (``control.stability_margins`` of an FRD), with the Nyquist point itself added: L(-1) is real,
+    and where it is negative the loop's gain can rise by 1 / |L(-1)| before a closed-loop pole
+    reaches z = -1.
+    """
+    dt = float(loop_gain.dt)
+    nyquist = np.pi / dt
+    w = np.geomspace(1e-4 * nyquist, 0.9999 * nyquist, 4000)
+    gm, pm, _, wcg, wcp, _ = control.stability_margins(control.frd(loop_gain, w))
+    at_nyquist = complex(loop_gain(-1.0))
+    if at_nyquist.real < 0 and 1.0 / abs(at_nyquist) < gm:
+        gm, wcg = 1.0 / abs(at_nyquist), nyquist
+    return float(gm), float(pm), float(wcg), float(wcp)
+
+
 def _damping_from_overshoot(overshoot_pct: float) -> float:
     """Damping of the second-order step with that overshoot: -ln(OS) / sqrt(pi^2 + ln(OS)^2)."""
     if overshoot_pct <= 0:
@@ -305,9 +324,8 @@ def servo_summary(h: float, **params: Any) -> dict[str, float]:
         that step overshoot), ``overshoot_pct``, ``rise_time_s`` (10-90 %),
         ``settling_time_s`` (2 %), ``peak_time_s``; of the loop broken at the drive's command:
         ``gain_margin_db``, ``phase_margin_deg``, ``phase_crossover_hz``, ``gain_crossover_hz``,
-        ``delay_margin_s`` (the pure delay that would use up the phase margin, PM / w_c); the PD on
-        the gyro's rate keeps the digital loop's phase above -180 deg up to Nyquist, so the gain
-        margin is infinite (unmodelled lags, such as a computation delay, set a real one);
+        ``delay_margin_s`` (the pure delay that would use up the phase margin, PM / w_c;
+        :func:`loop_margins`);
         ``ramp_lag_s``: the steady error on a constant-rate target per unit rate, commanded
         at mid-frame as :func:`simulate` does (with feed-forward, the rate set-point too).
     """
@@ -315,7 +333,7 @@ def servo_summary(h: float, **params: Any) -> dict[str, float]:
     sys = servo(h, **params)
     pos = sys[0, 0]
     loop_gain = control.ss(d.plant.A, d.plant.B, d.gains.reshape(1, 2), [[0.0]], d.plant.dt)
-    gm, pm, wcg, wcp = control.margin(loop_gain)
+    gm, pm, wcg, wcp = loop_margins(loop_gain)
     poles = np.log(control.poles(sys).astype(complex)) / h
     dominant = poles[np.argmax(poles.real)]
     t_end = max(10.0 / (d.damping * d.wn), 40 * h)
@@ -396,6 +414,18 @@ def _default_make(method: str, h: float, **kwargs: Any):
     return trackers.make(method, h, **kwargs)
 
 
+def _rows(M: NDArray, x: NDArray) -> NDArray:
+    """Rows x (N, m) times a small M (p, m) transposed, x @ M.T, summed in a fixed order.
+
+    Written out column by column (elementwise numpy, no BLAS), so that a row's result does not
+    depend on how many rows are computed with it: a batched run equals the same run alone.
+    """
+    out = x[:, :1] * M[:, 0]
+    for j in range(1, M.shape[1]):
+        out = out + x[:, j : j + 1] * M[:, j]
+    return out
+
+
 def _clipped_substeps(
     d: ServoDesign, x: NDArray, c: NDArray, rate_limit: float, accel_limit: float
 ) -> NDArray:
@@ -407,14 +437,14 @@ def _clipped_substeps(
     phi = np.asarray(d.plant.A)
     gamma = np.asarray(d.plant.B)[:, 0]
     K = np.array([d.gains[0], d.gains[1]])
-    u_set = c @ d.k_command[0]
+    u_set = _rows(d.k_command, c)[:, 0]
     T = d.time_constant_s
     for _ in range(d.substeps):
         omega = x[:, 1]
-        u = u_set - x @ K
+        u = u_set - (x[:, 0] * K[0] + x[:, 1] * K[1])
         u = np.clip(u, omega - T * accel_limit, omega + T * accel_limit)
         u = np.clip(u, -rate_limit, rate_limit)
-        x = x @ phi.T + u[:, None] * gamma
+        x = _rows(phi, x) + u[:, None] * gamma
     return x
 
 
@@ -443,7 +473,7 @@ def _servo_step(
     Without limits: x A^T + c B^T. With limits: the unclipped sub-step states are computed at
     once; rows whose drive command would leave a limit at some sub-step are re-run with clipping.
     """
-    x_next = x @ d.A.T + c @ d.B.T
+    x_next = _rows(d.A, x) + _rows(d.B, c)
     if stack is None:
         return x_next
     P, G = stack
