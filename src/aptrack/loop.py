@@ -448,21 +448,35 @@ def _clipped_substeps(
     return x
 
 
-def _substep_stack(d: ServoDesign) -> tuple[NDArray, NDArray]:
-    """(Phi_cl^j, sum_(i<j) Phi_cl^i Gamma_cl) for j = 0 ... n-1: the sub-step states in one go."""
-    n = d.substeps
-    P = np.empty((n, 2, 2))
-    G = np.empty((n, 2, d.gamma_cl.shape[1]))
-    P[0], G[0] = np.eye(2), 0.0
-    for j in range(1, n):
-        P[j] = d.phi_cl @ P[j - 1]
-        G[j] = d.phi_cl @ G[j - 1] + d.gamma_cl
-    return P, G
+def _limit_check(
+    d: ServoDesign, rate_limit: float, accel_limit: float
+) -> tuple[NDArray, NDArray] | None:
+    """The drive's commands of a frame's unclipped sub-steps as a linear map of (x, c), and bounds.
+
+    Unclipped, x_j = Phi_cl^j x + sum_(i<j) Phi_cl^i Gamma_cl c, so u_j = K_c c - K x_j and
+    u_j - omega_j are rows M of [x, c]; a frame needs clipping iff some |M [x, c]| exceeds its
+    bound (omega_max for u_j, T a_max for u_j - omega_j). None when there is no limit.
+    """
+    rows, bounds = [], []
+    K = d.gains
+    e2 = np.array([0.0, 1.0])
+    P, G = np.eye(2), np.zeros_like(d.gamma_cl)
+    for _ in range(d.substeps):
+        if np.isfinite(rate_limit):
+            rows.append(np.concatenate([-K @ P, d.k_command[0] - K @ G]))
+            bounds.append(rate_limit)
+        if np.isfinite(accel_limit):
+            rows.append(np.concatenate([-(K + e2) @ P, d.k_command[0] - (K + e2) @ G]))
+            bounds.append(d.time_constant_s * accel_limit)
+        P, G = d.phi_cl @ P, d.phi_cl @ G + d.gamma_cl
+    if not rows:
+        return None
+    return np.array(rows), np.array(bounds)
 
 
 def _servo_step(
     d: ServoDesign,
-    stack: tuple[NDArray, NDArray] | None,
+    check: tuple[NDArray, NDArray] | None,
     x: NDArray,
     c: NDArray,
     rate_limit: float,
@@ -470,19 +484,17 @@ def _servo_step(
 ) -> NDArray:
     """One frame of the servo for rows x (N, 2) under held commands c (N, inputs).
 
-    Without limits: x A^T + c B^T. With limits: the unclipped sub-step states are computed at
-    once; rows whose drive command would leave a limit at some sub-step are re-run with clipping.
+    Unclipped: x A^T + c B^T. With limits, rows whose drive command would leave a limit at some
+    sub-step (:func:`_limit_check`) are re-run sub-step by sub-step with clipping.
     """
     x_next = _rows(d.A, x) + _rows(d.B, c)
-    if stack is None:
+    if check is None:
         return x_next
-    P, G = stack
-    xs = np.einsum("jab,nb->jna", P, x) + np.einsum("jab,nb->jna", G, c)  # (n, N, 2)
-    u = (c @ d.k_command[0])[None] - xs @ d.gains
-    omega = xs[..., 1]
-    bad = (np.abs(u - omega) > d.time_constant_s * accel_limit) | (np.abs(u) > rate_limit)
-    rows = np.flatnonzero(bad.any(axis=0))
-    if rows.size:
+    M, bound = check
+    # A BLAS product is fine here: it only chooses the path, and both paths agree to rounding.
+    bad = (np.abs(np.hstack([x, c]) @ M.T) > bound).any(axis=1)
+    if bad.any():
+        rows = np.flatnonzero(bad)
         x_next[rows] = _clipped_substeps(d, x[rows], c[rows], rate_limit, accel_limit)
     return x_next
 
@@ -590,45 +602,54 @@ def simulate(
         noise = (noise if two_axes else noise[..., None, :]).reshape(R, A, n_frames)
 
     d = design(h, **opts)
-    stack = None if np.isinf(rate_limit) and np.isinf(accel_limit) else _substep_stack(d)
+    check = _limit_check(d, rate_limit, accel_limit)
     n_in = d.B.shape[1]
+    N = R * A  # rows: run i's axis a is row i * A + a
+    # Time-major copies, so that each frame reads and writes contiguous rows.
+    truth_t = np.ascontiguousarray(Y.reshape(N, n_frames).T)  # (T, N)
+    noise_t = np.ascontiguousarray(noise.reshape(N, n_frames).T)
     offset0 = np.broadcast_to(np.asarray(opts["initial_offset"], dtype=float), (A,))
-    hold = Y[:, :, 0] + offset0  # (R, A): the initial pointing, held until the first command
-    x = np.zeros((R * A, 2))
-    x[:, 0] = hold.ravel()
+    hold = (Y[:, :, 0] + offset0).ravel()  # (N,): the initial pointing, held until a command
+    x = np.zeros((N, 2))
+    x[:, 0] = hold
     start_frame = int(np.ceil(float(opts["startup_s"]) / h - 1e-9))
 
     oracle = method == ORACLE
     if oracle:
-        o_angle, o_rate = _oracle_commands(Y, h)
+        o_angle, o_rate = _oracle_commands(truth_t.T, h)
+        o_angle, o_rate = np.ascontiguousarray(o_angle.T), np.ascontiguousarray(o_rate.T)
         f = None
     else:
         make = _default_make if _make is None else _make
-        f = make(method, h, runs=R * A, seed=tracker_root, **tracker_opts)
+        f = make(method, h, runs=N, seed=tracker_root, **tracker_opts)
     compensate = bool(opts["latency_compensation"])
     dt_command = (L + 0.5) * h
+    unknown = np.full(N, np.nan)
 
-    pointing = np.empty((R, A, n_frames))
-    visible = np.empty((R, n_frames), dtype=bool)
-    command = np.empty((R, A, n_in, n_frames))
-    measured = np.full((R, A, n_frames), np.nan)
+    pointing = np.empty((n_frames, N))
+    visible = np.empty((n_frames, R), dtype=bool)
+    command = np.empty((n_frames, N, n_in))
+    measured = np.empty((n_frames, N))
     t_tracker = 0.0
     t0 = time.perf_counter()
     for k in range(n_frames):
-        p = x[:, 0].reshape(R, A)
-        pointing[:, :, k] = p
+        p = x[:, 0]
+        pointing[k] = p
         # Camera: the spot's true offset gates; the tracker is fed pointing + measured offset.
-        off = Y[:, :, k] - p
-        radial = np.hypot(off[:, 0] * np.cos(p[:, 1]), off[:, 1]) if A == 2 else np.abs(off[:, 0])
-        seen = radial <= fov
-        visible[:, k] = seen
-        measured[:, :, k] = np.where(seen[:, None], p + off + noise[:, :, k], np.nan)
+        off = truth_t[k] - p
+        if A == 2:  # radial offset (dA cos E, dE), E the boresight's elevation
+            seen = np.hypot(off[0::2] * np.cos(p[1::2]), off[1::2]) <= fov
+            seen_rows = np.repeat(seen, 2)
+        else:
+            seen = seen_rows = np.abs(off) <= fov
+        visible[k] = seen
+        measured[k] = np.where(seen_rows, p + off + noise_t[k], np.nan)
         # Command for the frame [t_k, t_(k+1)).
         if oracle:
-            angle, rate = o_angle[:, :, k].ravel(), o_rate[:, :, k].ravel()
+            angle, rate = o_angle[k], o_rate[k]
         elif k >= L:
             t1 = time.perf_counter()
-            f.update(measured[:, :, k - L].ravel())
+            f.update(measured[k - L])
             if compensate:
                 state = f.extrapolate(dt_command)
                 angle, rate = state[:, 0], state[:, 1]
@@ -637,26 +658,26 @@ def simulate(
                 angle, rate = prediction, f.mean[:, 1]
             t_tracker += time.perf_counter() - t1
         else:
-            angle = rate = np.full(R * A, np.nan)
+            angle = rate = unknown
         act = np.isfinite(angle) & (k >= start_frame)
-        c = np.empty((R * A, n_in))
-        c[:, 0] = np.where(act, angle, hold.ravel())
+        c = command[k]
+        c[:, 0] = np.where(act, angle, hold)
         if n_in == 2:
             c[:, 1] = np.where(act, rate, 0.0)
-        command[:, :, :, k] = c.reshape(R, A, n_in)
-        x = _servo_step(d, stack, x, c, rate_limit, accel_limit)
+        x = _servo_step(d, check, x, c, rate_limit, accel_limit)
     total = time.perf_counter() - t0
 
     def shaped(a: NDArray) -> NDArray:
-        """(R, A, ...) to (*lead, A, ...) with two axes, (*lead, ...) with one."""
+        """(T, N, ...) to (*lead, A, ..., T) with two axes, (*lead, ..., T) with one."""
+        a = np.moveaxis(a, 0, -1).reshape(R, A, *a.shape[2:], n_frames)
         a = a if two_axes else a[:, 0]
-        return a.reshape(*lead, *a.shape[1:])
+        return np.ascontiguousarray(a.reshape(*lead, *a.shape[1:]))
 
     return LoopResult(
-        truth=shaped(Y),
+        truth=shaped(truth_t),
         pointing=shaped(pointing),
-        error=shaped(Y - pointing),
-        visible=visible.reshape(*lead, n_frames),
+        error=shaped(truth_t - pointing),
+        visible=np.ascontiguousarray(visible.T).reshape(*lead, n_frames),
         command=shaped(command),
         seconds={"tracker": t_tracker, "loop": total - t_tracker, "frames": float(n_frames)},
     )
