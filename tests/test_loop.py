@@ -403,3 +403,29 @@ def test_real_kalman_in_the_loop_is_above_the_oracle_floor():
     oracle = loop.simulate(truth, H, "oracle", seed=0, **FREE)
     kalman = loop.simulate(truth, H, "kalman", seed=0, **FREE)
     assert steady_rms(oracle) < steady_rms(kalman) < 1e-3
+
+
+# --- figures --------------------------------------------------------------------------------
+
+
+def test_servo_ignores_the_loop_keywords_that_do_not_shape_it():
+    a = loop.servo(H, **loop.DEFAULTS)
+    b = loop.servo(H)
+    np.testing.assert_array_equal(a.A, b.A)
+    np.testing.assert_array_equal(a.B, b.B)
+
+
+@pytest.mark.parametrize("feedforward", [True, False])
+def test_loop_figures_draw(feedforward):
+    import matplotlib.pyplot as plt
+
+    from aptrack import loop_plots
+
+    fig = loop_plots.bode_and_step(H, feedforward=feedforward)
+    assert len(fig.axes) == 5  # four panels and the loop phase's twin axis
+    lines = fig.axes[0].get_lines()
+    assert sum(1 for ln in lines if ln.get_label().startswith("from")) == (2 if feedforward else 1)
+    plt.close(fig)
+    fig = loop_plots.block_diagram(feedforward=feedforward, fov_camera=np.inf)
+    assert any("no gate" in t.get_text() for t in fig.axes[0].texts)
+    plt.close(fig)
