@@ -377,6 +377,9 @@ def test_bad_loop_keywords_are_rejected():
         {"rate_limit": -1.0},
         {"bandwidth_hz": np.nan},
         {"damping": 0.0},
+        {"startup_s": -0.1},
+        {"meas_std": np.nan},
+        {"initial_offset": np.inf},
     ):
         with pytest.raises(ValueError, match=next(iter(bad))):
             run(truth, **bad)

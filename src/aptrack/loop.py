@@ -578,6 +578,11 @@ def simulate(
     ):
         if not value > 0:
             raise ValueError(f"{key} must be positive (inf = none), got {value!r}")
+    for key in ("startup_s", "meas_std"):
+        if not (np.isfinite(float(opts[key])) and float(opts[key]) >= 0):
+            raise ValueError(f"{key} must be finite and >= 0, got {opts[key]!r}")
+    if not np.all(np.isfinite(np.asarray(opts["initial_offset"], dtype=float))):
+        raise ValueError(f"initial_offset must be finite, got {opts['initial_offset']!r}")
 
     # Shapes: Y (R, A, T) with R runs, A axes.
     truth = np.asarray(truth, dtype=float)
