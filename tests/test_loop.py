@@ -346,6 +346,34 @@ def test_a_run_does_not_depend_on_its_batch():
     np.testing.assert_array_equal(run(truth[0], seed=g, **FREE).pointing, one.pointing)
 
 
+def test_the_tracker_gets_its_own_stream_for_every_row():
+    seen = {}
+
+    def recording(method, h, *, runs, seed, **params):
+        seen.update(method=method, runs=runs, seed=seed, params=params)
+        return StandInKalman(h, runs=runs, seed=seed)
+
+    loop.simulate(
+        smooth_truth(10, runs=3),
+        H,
+        "mine",
+        seed=11,
+        elevation=smooth_truth(10, runs=3),
+        _make=recording,
+        meas_std=3e-4,
+        process_noise=1e-3,
+        **FREE,
+    )
+    tracker_stream = np.random.SeedSequence(11).spawn(2)[1]
+    assert seen["method"] == "mine" and seen["runs"] == 6  # 3 runs x 2 axes
+    assert seen["seed"].entropy == tracker_stream.entropy
+    assert seen["seed"].spawn_key == tracker_stream.spawn_key
+    # Tracker options pass through; the tracker is told the camera's noise.
+    assert seen["params"] == {"meas_std": 3e-4, "process_noise": 1e-3}
+    loop.simulate(smooth_truth(10), H, "mine", seed=11, _make=recording, tracker_meas_std=1e-4)
+    assert seen["params"] == {"meas_std": 1e-4}
+
+
 def test_leading_axes_are_runs():
     truth = smooth_truth(100, runs=6).reshape(2, 3, 100)
     res = run(truth, seed=3, **FREE)
