@@ -85,21 +85,21 @@ from scipy import optimize
 
 Seed = int | np.random.SeedSequence | np.random.Generator
 
-#: The loop's defaults (config ``loop`` section), SI units; reasons in config/config.yaml.
+#: The loop's defaults (the config's ``loop`` section), SI units, each with its reason.
 DEFAULTS: dict[str, Any] = {
-    "bandwidth_hz": 5.0,
-    "damping": 0.7071,
-    "time_constant_s": 0.1,
-    "servo_rate_hz": 1000.0,
-    "feedforward": True,
-    "latency_frames": 1,
-    "latency_compensation": True,
-    "fov_camera": 5.0e-3,
-    "startup_s": 0.2,
-    "initial_offset": 1.0e-3,
-    "rate_limit": 1.0,
-    "accel_limit": 5.0,
-    "meas_std": 2.0e-4,
+    "bandwidth_hz": 5.0,  # a lab turntable of 2015: a few Hz; a tenth of the 50 Hz frame rate
+    "damping": 0.7071,  # maximally flat (Butterworth): 4 % overshoot, the usual servo choice
+    "time_constant_s": 0.1,  # mechanical time constant J R / (Kt Ke) of a loaded turntable
+    "servo_rate_hz": 1000.0,  # digital servo at 1 kHz, 20 updates per camera frame
+    "feedforward": True,  # rate feed-forward (composite control), usual in APT servos
+    "latency_frames": 1,  # the camera reads out and centroids a frame during the next
+    "latency_compensation": True,  # command = the tracker's state at the time it acts
+    "fov_camera": 5.0e-3,  # half-angle: wider than the 3 mrad lock zone (Tab. 1's FOV)
+    "startup_s": 0.2,  # ten frames of software start-up before the first command
+    "initial_offset": 1.0e-3,  # coarse-to-fine hand-over error, a third of the 3 mrad FOV
+    "rate_limit": 1.0,  # 57 deg/s, ten times the path's fastest angular rate
+    "accel_limit": 5.0,  # 290 deg/s^2: binds only in an acquisition slew
+    "meas_std": 2.0e-4,  # the camera's noise: the open loop's sensor (0.2 mrad)
 }
 #: The keywords that shape the servo (the rest of :data:`DEFAULTS` act in :func:`simulate`).
 SERVO_KEYS = ("bandwidth_hz", "damping", "time_constant_s", "servo_rate_hz", "feedforward")
