@@ -3,7 +3,7 @@
 $schema: https://json-schema.org/draft/2020-12/schema
 $defs:
   method:
-    enum: [rls_pf, kalman, rls_kf]
+    enum: [rls_pf, kalman, rls_kf, oracle]
   tracker_params:
     type: object
     properties:

@@ -17,7 +17,7 @@ from aptrack import config, rng, trackers
 H = 0.02
 SIGMA = 2e-4
 TOL = 1e-6
-ENGINE_CASES = [(m, e) for m in trackers.METHODS for e in trackers.ENGINES[m]]
+ENGINE_CASES = [(m, e) for m in trackers.ESTIMATORS for e in trackers.ENGINES[m]]
 
 
 def series(T: int, runs: int, seed: int) -> np.ndarray:
@@ -94,7 +94,7 @@ def test_prediction_before_handover_is_nan_and_draws_nothing():
     np.testing.assert_array_equal(f.state.rng[0], before)  # run 0 drew nothing
 
 
-@pytest.mark.parametrize("method", trackers.METHODS)
+@pytest.mark.parametrize("method", trackers.ESTIMATORS)
 def test_batched_runs_are_the_children_of_the_seed(method):
     z = series(150, 4, 3)
     batched = trackers.track(z, H, method, seed=11, **options(method))
@@ -209,3 +209,14 @@ def test_config_files_merge_as_snakemake_merges(tmp_path, default_config):
     over.write_text("trackers:\n  n_particles: -1\n")
     with pytest.raises(config.ConfigError, match=r"^config error: trackers\.n_particles"):
         config.load(config.DEFAULT_CONFIG, over)
+
+
+def test_the_oracle_is_registered_but_only_the_loop_drives_it():
+    assert "oracle" in trackers.METHODS and "oracle" not in trackers.ESTIMATORS
+    z = series(20, 4, 8)
+    for call in (
+        lambda: trackers.track(z, H, "oracle"),
+        lambda: trackers.make("oracle", H, runs=4),
+    ):
+        with pytest.raises(ValueError, match="^'oracle' needs the truth"):
+            call()

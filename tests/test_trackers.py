@@ -57,7 +57,7 @@ def test_variants_resolve(default_config):
 
 def test_default_call_runs():
     _, z = smooth_series(50, 1, 0)
-    for method in trackers.METHODS:
+    for method in trackers.ESTIMATORS:
         res = trackers.track(z[0], H, method, seed=0)
         assert res.predicted.shape == (50,) and res.filtered.shape == (50, 3)
         assert np.all(np.isfinite(res.predicted))
@@ -206,7 +206,7 @@ def test_raw_feed_is_biased_as_notes_predict():
     assert np.median(res.params[:, 1000:, 0]) == pytest.approx(5 / (16 * H), rel=0.1)
 
 
-@pytest.mark.parametrize("method", trackers.METHODS)
+@pytest.mark.parametrize("method", trackers.ESTIMATORS)
 def test_missing_samples_are_coasted_through(method):
     truth, z = smooth_series(600, 2, 6)
     z[:, 200:300] = np.nan
@@ -221,7 +221,7 @@ def test_missing_samples_are_coasted_through(method):
     assert np.sqrt(np.mean((res.predicted[:, 400:] - truth[400:]) ** 2)) < 2 * SIGMA
 
 
-@pytest.mark.parametrize("method", trackers.METHODS)
+@pytest.mark.parametrize("method", trackers.ESTIMATORS)
 @pytest.mark.parametrize("outlier", [1.0, 1e200])
 def test_likelihood_underflow_gives_finite_output(method, outlier):
     # A measurement far outside the cloud: every particle's likelihood underflows.

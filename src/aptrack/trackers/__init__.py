@@ -9,6 +9,8 @@ squares, eq. (5)-(10) (:mod:`aptrack.identify`), and the particle filter of eq. 
   on the compiled kernel (:mod:`aptrack.fastpf`) or the numpy reference;
 - :mod:`.kalman`: ``kalman``, the paper's baseline (a constant-acceleration Kalman filter), and
   ``rls_kf``, the same identification driving a Kalman filter;
+- :mod:`.oracle`: ``oracle``, the true angle, which only the closed loop (:mod:`aptrack.loop`)
+  drives;
 
 with what they share in :mod:`.base` (options, hand-over, the step loop) and
 :mod:`.identification` (the paper's coupling). A new tracker is one file here with its options
@@ -33,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import kalman, rls_pf
+from . import kalman, oracle, rls_pf
 from .base import (
     SHARED,
     Entry,
@@ -51,8 +53,12 @@ from .identification import rls_prior_cov
 from .rls_pf import LIKELIHOODS, _regularise, log_likelihood
 
 #: Every tracker, by method name.
-REGISTRY: dict[str, Entry] = {e.name: e for e in (*rls_pf.ENTRIES, *kalman.ENTRIES)}
+REGISTRY: dict[str, Entry] = {
+    e.name: e for e in (*rls_pf.ENTRIES, *kalman.ENTRIES, *oracle.ENTRIES)
+}
 METHODS = tuple(REGISTRY)
+#: The methods that filter measurements (every one but the closed loop's oracle).
+ESTIMATORS = tuple(name for name, e in REGISTRY.items() if not e.needs_truth)
 #: Engines of each tracker, the default ("auto") first.
 ENGINES = {name: e.engines for name, e in REGISTRY.items()}
 PF_ENGINES = ENGINES["rls_pf"]
@@ -196,6 +202,7 @@ def track(
 __all__ = [
     "DEFAULTS",
     "ENGINES",
+    "ESTIMATORS",
     "LIKELIHOODS",
     "METHODS",
     "REGISTRY",

@@ -123,6 +123,8 @@ class Entry:
     series: Callable[..., TrackResult] | None = None
     n_state: int = 3
     identifies: bool = False
+    #: Driven by the truth (the closed loop's oracle), not by measurements.
+    needs_truth: bool = False
 
     def all_options(self) -> dict[str, Option]:
         """The shared options and the entry's own, by name."""
