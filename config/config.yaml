@@ -127,6 +127,7 @@ faults:  # measurement-fault scenarios (issue 6): each sets measurement.faults (
   ratios:  # paired ratios reported under every fault (numerator / denominator, as metrics.ratios)
     - [rls_pf, rls_pf_robust]  # what the robust likelihood buys the paper's PF (above 1: the robust PF is better)
     - [kalman, rls_pf]  # whether the paper's comparison survives the fault
+    - [rls_pf_plain, rls_pf]  # what the innovation gate, re-initiation, collapse rescue and filled feed buy the paper's PF (above 1: they help)
   scenarios:  # name: the measurement.faults of the scenario
     none: {}  # the no-fault reference on the same runs: what each fault costs, and what the robust likelihood costs when nothing is wrong
     dropouts: {dropout: {fraction: 0.1}}  # 10% of frames lost at random (a missed centroid), the order of a camera with occasional failed spot detections

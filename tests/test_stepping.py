@@ -218,5 +218,5 @@ def test_the_oracle_is_registered_but_only_the_loop_drives_it():
         lambda: trackers.track(z, H, "oracle"),
         lambda: trackers.make("oracle", H, runs=4),
     ):
-        with pytest.raises(ValueError, match="^'oracle' needs the truth"):
+        with pytest.raises(ValueError, match=r"^'oracle' needs the truth"):
             call()
