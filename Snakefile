@@ -190,7 +190,7 @@ rule metrics:
         tracks=expand("data/tracks/{variant}.npz", variant=VARIANTS),
     output:
         indicators="data/main/indicators.csv",
-        tab1="data/tab1.csv",
+        tab1="data/main/tab1.csv",
         ratios="data/main/ratios.csv",
         runs="data/indicators_runs.npz",
         fig4="data/fig4.npz",
@@ -206,6 +206,82 @@ rule metrics:
         "python -m aptrack metrics --measurements {input.measurements:q} --tracks {input.tracks:q}"
         " --indicators {output.indicators:q} --tab1 {output.tab1:q} --ratios {output.ratios:q}"
         " --runs {output.runs:q} --fig4-data {output.fig4:q} > {log:q} 2>&1"
+
+
+LOOP_VARIANTS = list(CFG["loop"]["variants"])
+
+
+def loop_tuned(variant):
+    return variant != "oracle" and tuned(variant)
+
+
+rule closed:
+    input:
+        code("experiment.py", "loop.py", "trackers", "fastpf.py", "model.py", "identify.py",
+             "particle.py", "measure.py", "evaluate.py"),
+        measurements="data/measurements.npz",
+        tuning=lambda w: ["data/tuning.csv"] if loop_tuned(w.variant) else [],
+    output:
+        "data/closed/tracks/{variant}.npz",
+    wildcard_constraints:
+        variant="|".join(LOOP_VARIANTS),
+    params:
+        cfg=lambda w: aptrack_config.section_json(
+            {**CFG, "variant": CFG["variants"].get(w.variant, "oracle")},
+            "seed", "scenario", "measurement", "trackers", "loop", "variant",
+        ),
+        tuning=lambda w, input: f"--tuning {input.tuning[0]}" if input.tuning else "",
+    log:
+        "logs/closed/{variant}.log",
+    benchmark:
+        "logs/benchmarks/closed_{variant}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack closed --variant {wildcards.variant}"
+        " --measurements {input.measurements:q} {params.tuning} --out {output:q} > {log:q} 2>&1"
+
+
+rule closed_metrics:
+    input:
+        code("evaluate.py", "experiment.py", "metrics.py", "report.py"),
+        paper=str(BASE / "data" / "paper" / "tab1.csv"),
+        measurements="data/measurements.npz",
+        tracks=expand("data/closed/tracks/{variant}.npz", variant=LOOP_VARIANTS),
+    output:
+        indicators="data/closed/indicators.csv",
+        ratios="data/closed/ratios.csv",
+        tab1="data/closed/tab1.csv",
+        fig4="data/closed/fig4.npz",
+    params:
+        cfg=sections("seed", "scenario", "metrics"),
+    log:
+        "logs/closed_metrics.log",
+    benchmark:
+        "logs/benchmarks/closed_metrics.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack closed-metrics --measurements {input.measurements:q}"
+        " --tracks {input.tracks:q} --indicators {output.indicators:q}"
+        " --ratios {output.ratios:q} --tab1 {output.tab1:q} --fig4-data {output.fig4:q}"
+        " > {log:q} 2>&1"
+
+
+rule tab1:
+    input:
+        code(),
+        open="data/main/tab1.csv",
+        closed="data/closed/tab1.csv",
+    output:
+        "data/tab1.csv",
+    log:
+        "logs/tab1.log",
+    conda:
+        ENV
+    shell:
+        "python -m aptrack tab1 --open {input.open:q} --closed {input.closed:q} --out {output:q}"
+        " > {log:q} 2>&1"
 
 
 SWEEP_POINTS = [
@@ -371,6 +447,23 @@ rule fig4:
         "python -m aptrack fig4 --data {input.data:q} --out {output.png:q} > {log:q} 2>&1"
 
 
+rule fig4_closed:
+    input:
+        code("plots.py", "scenario.py"),
+        data="data/closed/fig4.npz",
+    output:
+        png="figures/fig4_closed.png",
+        svg="figures/fig4_closed.svg",
+    params:
+        cfg=sections("scenario", "metrics", "figures"),
+    log:
+        "logs/fig4_closed.log",
+    conda:
+        ENV
+    shell:
+        "python -m aptrack fig4 --data {input.data:q} --out {output.png:q} > {log:q} 2>&1"
+
+
 rule fig3:
     input:
         code("scenario.py", "plots.py"),
@@ -394,13 +487,16 @@ rule fig3:
 rule report:
     input:
         code("report.py", "scenario.py", "evaluate.py", "experiment.py", "plots.py", "speed.py",
-             "trackers"),
+             "trackers", "loop.py", "loop_plots.py"),
         notebook=str(BASE / "notebooks" / "report.py"),
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         scenario="data/scenario.csv",
         fig3="figures/fig3_trajectory.png",
         fig4="figures/fig4_tracking_error.png",
         tab1="data/tab1.csv",
+        closed_indicators="data/closed/indicators.csv",
+        closed_ratios="data/closed/ratios.csv",
+        closed_fig4="figures/fig4_closed.png",
         indicators="data/indicators.csv",
         ratios="data/ratios.csv",
         runs="data/indicators_runs.npz",

@@ -70,6 +70,22 @@ variants:  # the trackers the pipeline runs: a method and overrides of the track
   kalman_tuned: {method: kalman, process_noise: tuned}  # the Kalman baseline with q chosen by the tuning rule above: does the advantage survive a tuned baseline?
   rls_pf_plain: {method: rls_pf, innovation_gate: null, reacquire_after: null, rescue_ess: null, identify_fill: skip}  # the paper's PF as the previous release ran it (no innovation gate, re-initiation or collapse rescue; rows with a missing sample skipped): what the robustness steps change
 
+loop:  # the closed pointing loop (aptrack.loop): camera, tracker and gimbal servo stepped together, frame by frame, on Tab. 1's runs and noise
+  mode: closed  # the loop whose Tab. 1 leads the report and the verdict: the paper's test bed follows a spot with a 3 mrad fine-tracking camera and lost lock "in initial stage of tracking", which only a closed loop can do (its response time and lose-tracking are zero by construction in the open loop); open = the estimator alone, reported beside it
+  variants: [rls_pf, kalman, rls_kf, rls_pf_fixed, kalman_tuned, rls_pf_plain, oracle]  # every Tab. 1 variant through the same servo, and the oracle (the true angle and rate as the command): the floor that separates the servo's own lag from what each tracker adds
+  bandwidth_hz: 5.0  # closed-loop -3 dB bandwidth of each gimbal axis: a lab turntable of 2015 has a few Hz; a tenth of the 50 Hz frame rate, the usual ceiling for a sampled loop
+  damping: 0.7071  # maximally flat (Butterworth) response, the usual servo choice
+  time_constant_s: 0.1  # mechanical time constant of motor plus loaded turntable, plant 1/(s (T s + 1)): of order 0.1 s for a direct-drive lab table
+  servo_rate_hz: 1000.0  # the digital servo's update rate: 1 kHz, 20 updates per camera frame, usual for a turntable's inner loop
+  feedforward: true  # the tracker's rate enters as velocity feed-forward (composite control, usual in APT servos): no steady lag on a constant rate; a position-only loop low-pass filters the trackers' differences
+  latency_frames: 1  # frames from exposure to tracker: the camera reads out and centroids a frame during the next
+  latency_compensation: true  # the command is the tracker's state carried by its own model to the time it acts (mid-frame of the frame it is held over), not the stale one-step prediction
+  fov_camera: 5.0e-3  # camera half-angle, rad: the paper's "3 mrad field of view in fine tracking" read as Tab. 1's lock threshold (metrics.fov_mrad) and the camera as wider, so a spot out of lock is still measured; a 3 mrad camera is the stress reading
+  startup_s: 0.2  # software start-up before the first command (camera on, first centroid, tracker initialised), the paper's "program running reaction in initial stage of tracking": the gimbal holds meanwhile
+  initial_offset: 1.0e-3  # pointing minus truth at t = 0 on each axis, rad: the coarse-to-fine hand-over error, a third of the 3 mrad zone
+  rate_limit: 1.0  # gimbal speed limit, rad/s (57 deg/s): a lab turntable's; null = none
+  accel_limit: 5.0  # gimbal acceleration limit, rad/s^2 (290 deg/s^2): a lab turntable's; null = none
+
 metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
   fov_mrad: 3.0  # the fine-tracking field of view, mrad: the paper's 3 mrad, taken as the error radius (lock while |error| <= fov), since the paper compares error margins with it directly
   hold_s: 1.0  # settled lock = the error stays in the band for this long; the response time is the start of the first settled lock: a second is long against the 20 ms frame and short against the paper's 3.6 s response

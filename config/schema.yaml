@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: aptrack configuration (config/config.yaml). Non-finite numbers are rejected by aptrack.config before this schema is applied. The trackers' part (method names, options) is config/trackers.schema.yaml, generated from the tracker registry by `python -m aptrack schema`.
 type: object
 additionalProperties: false
-required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, metrics, sweeps, faults, figures]
+required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, loop, metrics, sweeps, faults, figures]
 $defs:
   pair:
     type: array
@@ -148,6 +148,34 @@ properties:
       properties:
         method: {$ref: "trackers.schema.yaml#/$defs/method"}
       unevaluatedProperties: false
+  loop:
+    type: object
+    additionalProperties: false
+    required: [mode, variants, bandwidth_hz, damping, time_constant_s, servo_rate_hz, feedforward, latency_frames, latency_compensation, fov_camera, startup_s, initial_offset, rate_limit, accel_limit]
+    properties:
+      mode: {enum: [open, closed]}
+      variants:
+        type: array
+        minItems: 1
+        items: {type: string}
+      bandwidth_hz: {$ref: "#/$defs/positive"}
+      damping: {$ref: "#/$defs/positive"}
+      time_constant_s: {$ref: "#/$defs/positive"}
+      servo_rate_hz: {$ref: "#/$defs/positive"}
+      feedforward: {type: boolean}
+      latency_frames: {type: integer, minimum: 0, maximum: 1000}
+      latency_compensation: {type: boolean}
+      fov_camera: {$ref: "#/$defs/positive"}
+      startup_s: {type: number, minimum: 0}
+      initial_offset: {type: number}
+      rate_limit:
+        oneOf:
+          - {type: "null"}
+          - {$ref: "#/$defs/positive"}
+      accel_limit:
+        oneOf:
+          - {type: "null"}
+          - {$ref: "#/$defs/positive"}
   metrics:
     type: object
     additionalProperties: false

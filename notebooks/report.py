@@ -34,7 +34,12 @@ AXIS = cfg["metrics"]["tab1_axis"]
 FOV = cfg["metrics"]["fov_mrad"]
 RUNS = int(cfg["monte_carlo"]["runs"])
 JOIN_WINDOW = 3.0  # s after each segment join over which "when the motion form changes" is judged
-tab1 = report.read_csv("data/tab1.csv")
+tab1_both = report.read_csv("data/tab1.csv")
+tab1 = [r for r in tab1_both if r["loop"] == "open"]
+closed_tab1 = [r for r in tab1_both if r["loop"] == "closed"]
+closed_summary = report.read_csv("data/closed/indicators.csv")
+closed_ratios = report.read_csv("data/closed/ratios.csv")
+LOOP_MODE = cfg["loop"]["mode"]
 all_summary = report.read_csv("data/indicators.csv")
 all_ratios = report.read_csv("data/ratios.csv")
 summary = [r for r in all_summary if r["sweep"] == "main"]
@@ -144,31 +149,78 @@ display(Image(filename="figures/fig4_tracking_error.png"))
 # 5-95% band over all runs. Dashed: the field of view; dotted: segment joins.
 
 # %% [markdown]
-# ## Tab. 1: the paper's numbers beside ours
+# ## Tab. 1: the paper's numbers beside ours, in the closed pointing loop and the open loop
+# The closed loop is the paper's test bed as we model it (camera with latency and field of view,
+# tracker, gimbal servo; see "The closed pointing loop" below); the open loop scores the
+# estimator alone (truth minus its one-step prediction). `loop.mode` says which leads.
 
 # %%
-display(
-    report.table(
-        report.tab1_table(tab1, ratios, AXIS),
-        [
-            "indicator",
-            "PF paper",
-            "PF ours [95% CI]",
-            "Kalman paper",
-            "Kalman ours [95% CI]",
-            "Kalman/PF paper",
-            "Kalman/PF ours [95% CI]",
-        ],
-        caption=f"Tab. 1 ({AXIS} error, {FOV:g} mrad FOV, {RUNS} runs): paper vs ours "
-        "(data/tab1.csv, data/ratios.csv)",
+for loop_name in sorted(("open", "closed"), key=lambda m: m != LOOP_MODE):
+    rows_t1, rows_ratio = (closed_tab1, closed_ratios) if loop_name == "closed" else (tab1, ratios)
+    display(
+        report.table(
+            report.tab1_table(rows_t1, rows_ratio, AXIS),
+            [
+                "indicator",
+                "PF paper",
+                "PF ours [95% CI]",
+                "Kalman paper",
+                "Kalman ours [95% CI]",
+                "Kalman/PF paper",
+                "Kalman/PF ours [95% CI]",
+            ],
+            caption=f"Tab. 1, {loop_name} loop ({AXIS} error, {FOV:g} mrad FOV, {RUNS} runs): "
+            "paper vs ours (data/tab1.csv, data/ratios.csv, data/closed/ratios.csv)",
+        )
     )
-)
 
 # %% [markdown]
 # ## The paper's claims
 
 # %%
 display(report.table(claim_rows, ["claim", "evidence", "verdict"]))
+
+# %% [markdown]
+# ## The closed pointing loop
+# Per axis: the camera sees the spot's offset from the boresight with the sensor's noise, inside
+# its field of view (`loop.fov_camera`), `loop.latency_frames` frames late; the tracker is fed
+# the pointing at the exposure plus that offset (the target's angle) and coasts while the spot
+# is outside; the command is its state carried to the time the command acts; a gimbal servo
+# (plant 1/(s (T s + 1)), 2-DOF PD designed for `loop.bandwidth_hz` and `loop.damping`,
+# discretised with python-control) follows it, within rate and acceleration limits, after a
+# start-up hold from an initial offset. The camera's noise is the open loop's measurement noise
+# of the same runs (paired). `oracle` commands the true angle and rate through the same servo.
+
+# %%
+from aptrack import experiment, loop, loop_plots
+
+LOOP_OPTS = experiment.loop_options(cfg)
+display(loop_plots.block_diagram(**LOOP_OPTS))
+servo = loop.servo_summary(h, **LOOP_OPTS)
+display(
+    report.table(
+        report.servo_rows(servo),
+        ["quantity", "value"],
+        caption="The gimbal servo at the config's settings (aptrack.loop.servo_summary)",
+    )
+)
+display(loop_plots.bode_and_step(h, **LOOP_OPTS))
+
+# %%
+display(
+    report.table(
+        report.loop_rows(closed_summary, summary, AXIS),
+        ["tracker", "indicator", "closed loop [95% CI]", "open loop [95% CI]"],
+        caption=f"Every tracker in both loops ({AXIS} error; data/closed/indicators.csv, "
+        "data/indicators.csv); oracle: the servo's own floor",
+    )
+)
+display(Markdown(report.loop_text(closed_summary, summary, closed_ratios, AXIS, servo)))
+display(Image(filename="figures/fig4_closed.png"))
+
+# %% [markdown]
+# **Fig. 4 in the closed loop.** Pointing error (truth minus the gimbal's angle) in azimuth and
+# pitch, as the paper draws it; left, the run of median RMSE; right, the median and 5-95% band.
 
 # %% [markdown]
 # ## Every tracker, every axis

@@ -98,12 +98,27 @@ def test_tab1_and_indicators(built):
     workdir, _, cfg = built
     with open(workdir / "data" / "tab1.csv") as fh:
         tab1 = list(csv.DictReader(fh))
-    assert list(tab1[0]) == ["indicator", "tracker", "paper", "mean", "ci_low", "ci_high", "runs"]
-    assert {(r["indicator"], r["tracker"]) for r in tab1} == {
-        (i, t)
+    assert list(tab1[0]) == [
+        "loop",
+        "indicator",
+        "tracker",
+        "paper",
+        "mean",
+        "ci_low",
+        "ci_high",
+        "runs",
+    ]
+    assert [(r["loop"], r["indicator"], r["tracker"]) for r in tab1] == [
+        (loop, i, t)
+        for loop in ("open", "closed")
         for i in ("error_margin", "rmse", "response_time", "lose_tracking")
         for t in ("rls_pf", "kalman")
+    ]
+    # In the closed loop the start-up hold and the initial offset make acquisition take time.
+    closed = {
+        (r["indicator"], r["tracker"]): float(r["mean"]) for r in tab1 if r["loop"] == "closed"
     }
+    assert closed[("response_time", "rls_pf")] > 0 and closed[("response_time", "kalman")] > 0
     assert all(int(r["runs"]) == cfg["monte_carlo"]["runs"] for r in tab1)
     assert all(float(r["ci_low"]) <= float(r["mean"]) <= float(r["ci_high"]) for r in tab1)
     with open(workdir / "data" / "indicators.csv") as fh:
@@ -215,6 +230,10 @@ EVERYTHING = {
     "measure",
     "tune",
     "track",
+    "closed",
+    "closed_metrics",
+    "tab1",
+    "fig4_closed",
     "metrics",
     "sweep_track",
     "sweep",
@@ -257,7 +276,7 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     assert planned() == set()
 
     edit("plots.py")
-    assert planned() == {"fig3", "fig4", "report"}
+    assert planned() == {"fig3", "fig4", "fig4_closed", "report"}
     build()
     edit("particle.py")
     assert planned() == {
@@ -269,6 +288,10 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
         "fault",
         "collect",
         "fig4",
+        "closed",
+        "closed_metrics",
+        "tab1",
+        "fig4_closed",
         "report",
     }
     build()

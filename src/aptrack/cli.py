@@ -228,6 +228,67 @@ def _cmd_collect(args: argparse.Namespace, cfg: dict) -> None:
             store.save_csv(tmp, rows, [*rows[0].keys()])
 
 
+def _cmd_closed(args: argparse.Namespace, cfg: dict) -> None:
+    import time
+
+    from . import experiment, store
+
+    data = store.load_npz(args.measurements)
+    start = time.process_time()
+    res = experiment.run_closed(cfg, args.variant, data, args.tuning)
+    cpu = time.process_time() - start
+    with atomic_path(args.out) as tmp:
+        store.save_npz(tmp, pointing=res.pointing, visible=res.visible)
+    frames = data["z"].shape[-1]
+    # Timings go to the log, never into data/.
+    print(
+        f"{args.variant} closed loop: {data['z'].shape[0]} runs x 2 axes x {frames} frames, "
+        f"{cpu:.2f} s CPU ({1e6 * cpu / frames:.1f} us per frame; tracker "
+        f"{res.seconds.get('tracker', float('nan')):.2f} s, loop "
+        f"{res.seconds.get('loop', float('nan')):.2f} s wall)"
+    )
+
+
+def _cmd_closed_metrics(args: argparse.Namespace, cfg: dict) -> None:
+    import numpy as np
+
+    from . import evaluate, experiment, report, store
+
+    data = store.load_npz(args.measurements)
+    t, truth = data["t"], data["truth"]
+    pointing = {Path(p).stem: store.load_npz(p)["pointing"] for p in args.tracks}
+    per_run, errors = experiment.evaluate(truth, t, pointing, cfg)
+    summary = evaluate.summarise(per_run, cfg)
+    pairs = [p for p in cfg["metrics"]["ratios"] if all(v in per_run for v in p)]
+    pairs += [(v, "oracle") for v in per_run if v != "oracle" and "oracle" in per_run]
+    ratio_rows = experiment.ratio_rows(per_run, cfg, pairs)
+    tab1 = evaluate.tab1_rows(summary, report.paper_tab1(), cfg["metrics"]["tab1_axis"])
+    bands = {}
+    for variant in ("rls_pf", "kalman"):
+        for axis in ("azimuth", "elevation"):
+            rmse = per_run[variant][axis]["rmse"]
+            for key, value in evaluate.error_bands(errors[variant][axis], rmse).items():
+                bands[f"{variant}_{axis}_{key}"] = np.asarray(value)
+    outputs = {
+        args.indicators: lambda p: store.save_csv(p, summary),
+        args.ratios: lambda p: store.save_csv(p, ratio_rows),
+        args.tab1: lambda p: store.save_csv(p, tab1),
+        args.fig4_data: lambda p: store.save_npz(p, t=t, **bands),
+    }
+    for path, write in outputs.items():
+        with atomic_path(path) as tmp:
+            write(tmp)
+
+
+def _cmd_tab1(args: argparse.Namespace, cfg: dict) -> None:
+    from . import store
+
+    rows = [{"loop": "open", **r} for r in store.read_csv(args.open)]
+    rows += [{"loop": "closed", **r} for r in store.read_csv(args.closed)]
+    with atomic_path(args.out) as tmp:
+        store.save_csv(tmp, rows)
+
+
 def _cmd_fig4(args: argparse.Namespace, cfg: dict) -> None:
     from . import plots, scenario, store
 
@@ -278,6 +339,9 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "sweep": (_cmd_sweep, "one sensitivity point's indicators and ratios from its tracks"),
     "fault": (_cmd_fault, "one fault scenario's indicators, re-acquisition and ratios"),
     "collect": (_cmd_collect, "merge Tab. 1's and the sweeps' indicators into long form"),
+    "closed": (_cmd_closed, "run one variant in the closed pointing loop on every run"),
+    "closed-metrics": (_cmd_closed_metrics, "Tab. 1's indicators, ratios and bands, closed loop"),
+    "tab1": (_cmd_tab1, "Tab. 1 in both loops: the open and the closed rows with a loop column"),
     "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
     "report": (_cmd_report, "execute the report notebook into self-contained HTML"),
@@ -342,6 +406,21 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--indicators", {**_REQ, "help": "long-form CSV to write"}),
         ("--ratios", {**_REQ, "help": "long-form ratio CSV to write"}),
     ],
+    "closed": [
+        ("--variant", {**_REQ, "help": "a key of the config's variants, or oracle"}),
+        ("--measurements", {**_REQ, "help": "measurements .npz (the camera's noise)"}),
+        ("--out", {**_REQ, "help": "closed-loop track .npz to write"}),
+        ("--tuning", {"help": "the tuning stage's CSV (for process_noise: tuned)"}),
+    ],
+    "closed-metrics": [
+        ("--measurements", _REQ),
+        ("--tracks", {"nargs": "+", "required": True}),
+        ("--indicators", _REQ),
+        ("--ratios", _REQ),
+        ("--tab1", _REQ),
+        ("--fig4-data", _REQ),
+    ],
+    "tab1": [("--open", _REQ), ("--closed", _REQ), ("--out", _REQ)],
     "fig4": [("--data", {**_REQ, "help": "Fig. 4 bands .npz"}), ("--out", _PNG)],
     "fig3": [("--scenario", {**_REQ, "help": "scenario CSV"}), ("--out", _PNG)],
     "report": [

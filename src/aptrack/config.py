@@ -166,6 +166,12 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
     for name in ("rls_pf", "kalman"):
         if name not in cfg["variants"]:
             raise ConfigError("variants", f"Tab. 1 needs a variant named {name!r}")
+    for i, name in enumerate(cfg["loop"]["variants"]):
+        if name != "oracle" and name not in cfg["variants"]:
+            raise ConfigError(f"loop.variants[{i}]", f"{name!r} is not a defined variant")
+    for name in ("rls_pf", "kalman"):
+        if name not in cfg["loop"]["variants"]:
+            raise ConfigError("loop.variants", f"Tab. 1 in the closed loop needs {name!r}")
     for i, pair in enumerate(cfg["metrics"]["ratios"]):
         for name in pair:
             if name not in cfg["variants"]:

@@ -147,3 +147,58 @@ def ratio_rows(
     """The paired ratios numerator / denominator of every pair, every axis and indicator."""
     h = float(cfg["scenario"]["h"])
     return [r for num, den in pairs for r in evaluate_mod.ratios(per_run, cfg, num, den, h, extra)]
+
+
+def loop_options(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """The keywords of :func:`aptrack.loop.simulate` from the config's ``loop`` section.
+
+    ``null`` limits are ``inf`` in the API; ``mode``, ``variants`` and ``sweeps`` are the
+    pipeline's, not the loop's.
+    """
+    out = {}
+    for key, value in cfg["loop"].items():
+        if key in ("mode", "variants", "sweeps"):
+            continue
+        out[key] = np.inf if value is None else value
+    return out
+
+
+def run_closed(
+    cfg: Mapping[str, Any], variant: str, data: Mapping[str, np.ndarray], tuning: str | None = None
+):
+    """One variant in the closed pointing loop on every Monte Carlo run, both axes.
+
+    The camera's noise is the open loop's measurement noise of the same runs (``data``: ``z``
+    minus ``truth``), so that the two loops are paired run by run; ``oracle`` needs no tracker
+    options. Returns :class:`aptrack.loop.LoopResult` with (runs, 2, T) arrays.
+    """
+    from . import loop
+
+    truth, z = data["truth"], data["z"]
+    runs = z.shape[0]
+    az = np.broadcast_to(truth[0], (runs, truth.shape[-1]))
+    el = np.broadcast_to(truth[1], (runs, truth.shape[-1]))
+    if variant == loop.ORACLE:
+        method, params = loop.ORACLE, {}
+    else:
+        method, params = variant_spec(cfg, variant)
+        if params.get("process_noise") == "tuned":
+            if not tuning:
+                raise config_mod.ConfigError(
+                    f"variants.{variant}.process_noise", "'tuned' needs the tuning stage's file"
+                )
+            params["process_noise"] = tuned_process_noise(tuning)
+        # The tracker is told the noise it assumes; the camera's noise is the sensor's.
+        params["tracker_meas_std"] = params.pop("meas_std")
+    noise = np.where(np.isfinite(z), z - truth[None], np.nan)
+    return loop.simulate(
+        az,
+        float(cfg["scenario"]["h"]),
+        method,
+        seed=tracker_seed(cfg),
+        elevation=el,
+        camera_noise=noise,
+        meas_std=float(cfg["measurement"]["meas_std_mrad"]) * 1e-3,
+        **loop_options(cfg),
+        **params,
+    )

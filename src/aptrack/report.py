@@ -719,3 +719,102 @@ def cost_text(costs: Sequence[Mapping[str, Any]], h: float) -> str:
             f"{ref['us_per_step'] / pf['us_per_step']:.0f} times the compiled kernel."
         )
     return " ".join(parts)
+
+
+def servo_rows(servo: Mapping[str, float]) -> list[dict[str, str]]:
+    """The servo's design and measured response (:func:`aptrack.loop.servo_summary`) as rows."""
+    spec = [
+        ("closed-loop bandwidth (-3 dB), designed / measured", "design_bandwidth_hz",
+         "bandwidth_hz", "Hz"),
+        ("damping, designed / measured", "design_damping", "damping", ""),
+        ("gain margin", None, "gain_margin_db", "dB"),
+        ("phase margin", None, "phase_margin_deg", "deg"),
+        ("delay margin", None, "delay_margin_s", "s"),
+        ("step: overshoot", None, "overshoot_pct", "%"),
+        ("step: rise time (10-90%)", None, "rise_time_s", "s"),
+        ("step: settling time (2%)", None, "settling_time_s", "s"),
+        ("lag on a constant rate", None, "ramp_lag_s", "s"),
+    ]
+    rows = []
+    for label, design, measured, unit in spec:
+        value = fmt(servo[measured], 3)
+        if design is not None:
+            value = f"{fmt(servo[design], 3)} / {value}"
+        rows.append({"quantity": label, "value": f"{value} {unit}".strip()})
+    return rows
+
+
+def loop_rows(
+    closed: list[dict[str, str]], open_: list[dict[str, str]], axis: str
+) -> list[dict[str, str]]:
+    """Each tracker's Tab. 1 indicators in the closed loop beside the open loop's."""
+    by_open = {(r["tracker"], r["indicator"]): r for r in open_ if r["axis"] == axis}
+    rows = []
+    for r in closed:
+        if r["axis"] != axis:
+            continue
+        o = by_open.get((r["tracker"], r["indicator"]))
+        rows.append(
+            {
+                "tracker": r["tracker"],
+                "indicator": f"{r['indicator']} / {r['unit']}",
+                "closed loop [95% CI]": with_ci(
+                    *map(float, (r["mean"], r["ci_low"], r["ci_high"])), 3
+                ),
+                "open loop [95% CI]": "-"
+                if o is None
+                else with_ci(*map(float, (o["mean"], o["ci_low"], o["ci_high"])), 3),
+            }
+        )
+    return rows
+
+
+def loop_text(
+    closed: list[dict[str, str]],
+    open_: list[dict[str, str]],
+    closed_ratios: list[dict[str, str]],
+    axis: str,
+    servo: Mapping[str, float],
+) -> str:
+    """The closed loop's findings in words, from the data."""
+
+    def mean(rows, tracker, indicator):
+        r = next(
+            (x for x in rows if x["tracker"] == tracker and x["indicator"] == indicator
+             and x["axis"] == axis),
+            None,
+        )
+        return None if r is None else float(r["mean"])
+
+    parts = [
+        f"The servo closes at {fmt(servo['bandwidth_hz'], 3)} Hz with a "
+        f"{fmt(servo['phase_margin_deg'], 3)} deg phase margin."
+    ]
+    for tracker in ("rls_pf", "kalman"):
+        c_rmse, o_rmse = mean(closed, tracker, "rmse"), mean(open_, tracker, "rmse")
+        c_lose = mean(closed, tracker, "lose_tracking")
+        c_resp = mean(closed, tracker, "response_time")
+        if c_rmse is None or o_rmse is None:
+            continue
+        parts.append(
+            f"`{tracker}`: RMSE {fmt(c_rmse, 3)} mrad closed against {fmt(o_rmse, 3)} open, "
+            f"response time {fmt(c_resp, 3)} s and {fmt(c_lose, 3)} s out of lock."
+        )
+    floor = mean(closed, "oracle", "rmse")
+    if floor is not None:
+        parts.append(
+            f"The oracle (the true angle and rate as the command) reaches {fmt(floor, 3)} mrad: "
+            "what the servo alone costs."
+        )
+    ratio = next(
+        (r for r in closed_ratios if r["numerator"] == "kalman" and r["denominator"] == "rls_pf"
+         and r["axis"] == axis and r["indicator"] == "rmse"),
+        None,
+    )
+    if ratio is not None:
+        lo, hi = float(ratio["ci_low"]), float(ratio["ci_high"])
+        parts.append(
+            f"Kalman / PF RMSE in the closed loop: {with_ci(float(ratio['ratio']), lo, hi, 3)} "
+            f"({ratio_verdict(lo, hi)})."
+        )
+    return " ".join(parts)
