@@ -268,6 +268,38 @@ rule closed_metrics:
         " > {log:q} 2>&1"
 
 
+LOOP_SWEEP_POINTS = [
+    (name, i) for name, points in CFG["loop"]["sweeps"].items() for i in range(len(points))
+]
+
+
+rule closed_sweep:
+    input:
+        code("experiment.py", "loop.py", "trackers", "fastpf.py", "model.py", "identify.py",
+             "particle.py", "measure.py", "scenario.py", "evaluate.py", "metrics.py"),
+    output:
+        indicators="data/closed/sweeps/{sweep}/{point}_indicators.csv",
+        ratios="data/closed/sweeps/{sweep}/{point}_ratios.csv",
+    wildcard_constraints:
+        sweep="[A-Za-z][A-Za-z0-9_]*",
+        point="[0-9]+",
+    params:
+        cfg=lambda w: aptrack_config.section_json(
+            aptrack_config.loop_sweep_point(CFG, w.sweep, int(w.point)),
+            "seed", "scenario", "measurement", "trackers", "variants", "loop", "monte_carlo",
+            "metrics",
+        ),
+    log:
+        "logs/closed/sweep_{sweep}_{point}.log",
+    benchmark:
+        "logs/benchmarks/closed_sweep_{sweep}_{point}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack closed-sweep --sweep {wildcards.sweep} --point {wildcards.point}"
+        " --indicators {output.indicators:q} --ratios {output.ratios:q} > {log:q} 2>&1"
+
+
 rule tab1:
     input:
         code(),
@@ -411,6 +443,10 @@ rule collect:
         sweep_ratios=[f"data/sweeps/{n}/{i}_ratios.csv" for n, i in SWEEP_POINTS],
         fault_indicators=[f"data/faults/{f}_indicators.csv" for f in FAULTS],
         fault_ratios=[f"data/faults/{f}_ratios.csv" for f in FAULTS],
+        loop_indicators=[
+            f"data/closed/sweeps/{n}/{i}_indicators.csv" for n, i in LOOP_SWEEP_POINTS
+        ],
+        loop_ratios=[f"data/closed/sweeps/{n}/{i}_ratios.csv" for n, i in LOOP_SWEEP_POINTS],
     output:
         indicators="data/indicators.csv",
         ratios="data/ratios.csv",
@@ -424,7 +460,8 @@ rule collect:
         "python -m aptrack collect --main-indicators {input.main_indicators:q}"
         " --main-ratios {input.main_ratios:q}"
         " --sweep-indicators {input.sweep_indicators:q} {input.fault_indicators:q}"
-        " --sweep-ratios {input.sweep_ratios:q} {input.fault_ratios:q}"
+        " {input.loop_indicators:q}"
+        " --sweep-ratios {input.sweep_ratios:q} {input.fault_ratios:q} {input.loop_ratios:q}"
         " --indicators {output.indicators:q} --ratios {output.ratios:q} > {log:q} 2>&1"
 
 

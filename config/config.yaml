@@ -85,6 +85,22 @@ loop:  # the closed pointing loop (aptrack.loop): camera, tracker and gimbal ser
   initial_offset: 1.0e-3  # pointing minus truth at t = 0 on each axis, rad: the coarse-to-fine hand-over error, a third of the 3 mrad zone
   rate_limit: 1.0  # gimbal speed limit, rad/s (57 deg/s): a lab turntable's; null = none
   accel_limit: 5.0  # gimbal acceleration limit, rad/s^2 (290 deg/s^2): a lab turntable's; null = none
+  sweep_variants: [rls_pf, kalman]  # the trackers compared at every closed-loop sweep point: the paper's comparison (first: the denominator of the ratios)
+  sweeps:  # the closed loop's sensitivity on the sweeps' runs (sweeps.runs, paired): each point overrides dotted config keys
+    bandwidth:  # a slower servo low-pass filters every tracker's error, a faster one passes it on
+      - {loop.bandwidth_hz: 2.0}  # a sluggish turntable
+      - {loop.bandwidth_hz: 10.0}  # a fast gimbal, a fifth of the frame rate
+    feedforward:  # position-only set-point: the loop lags a moving target by (1 + Kv)/Kp
+      - {loop.feedforward: false}
+    latency:  # a slower camera readout
+      - {loop.latency_frames: 3}
+    startup:  # a longer software start-up: the initial stage the paper's lost lock comes from
+      - {loop.startup_s: 1.0}
+    camera_fov:  # the paper's 3 mrad read as the camera's own field of view: a spot out of lock is then not seen at all
+      - {loop.fov_camera: 3.0e-3}
+    frame_rate:  # the camera's frame rate, with the sampling period of everything
+      - {scenario.h: 0.01}  # 100 Hz
+      - {scenario.h: 0.04}  # 25 Hz
 
 metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
   fov_mrad: 3.0  # the fine-tracking field of view, mrad: the paper's 3 mrad, taken as the error radius (lock while |error| <= fov), since the paper compares error margins with it directly

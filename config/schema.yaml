@@ -151,13 +151,26 @@ properties:
   loop:
     type: object
     additionalProperties: false
-    required: [mode, variants, bandwidth_hz, damping, time_constant_s, servo_rate_hz, feedforward, latency_frames, latency_compensation, fov_camera, startup_s, initial_offset, rate_limit, accel_limit]
+    required: [mode, variants, sweep_variants, sweeps, bandwidth_hz, damping, time_constant_s, servo_rate_hz, feedforward, latency_frames, latency_compensation, fov_camera, startup_s, initial_offset, rate_limit, accel_limit]
     properties:
       mode: {enum: [open, closed]}
       variants:
         type: array
         minItems: 1
         items: {type: string}
+      sweep_variants:
+        type: array
+        minItems: 2
+        items: {type: string}
+      sweeps:
+        type: object
+        propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+        additionalProperties:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_.]*$"}
       bandwidth_hz: {$ref: "#/$defs/positive"}
       damping: {$ref: "#/$defs/positive"}
       time_constant_s: {$ref: "#/$defs/positive"}

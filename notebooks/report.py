@@ -218,6 +218,17 @@ display(
 display(Markdown(report.loop_text(closed_summary, summary, closed_ratios, AXIS, servo)))
 display(Image(filename="figures/fig4_closed.png"))
 
+# %%
+loop_rows = report.loop_sweep_rows(all_summary, all_ratios, AXIS)
+display(
+    report.table(
+        loop_rows,
+        list(dict.fromkeys(k for r in loop_rows for k in r)),
+        caption=f"The closed loop's sensitivity ({AXIS} error, {cfg['sweeps']['runs']} paired runs "
+        "a point; data/indicators.csv, data/ratios.csv, sweep loop_*)",
+    )
+)
+
 # %% [markdown]
 # **Fig. 4 in the closed loop.** Pointing error (truth minus the gimbal's angle) in azimuth and
 # pitch, as the paper draws it; left, the run of median RMSE; right, the median and 5-95% band.

@@ -51,6 +51,7 @@ def tiny_config(base: dict) -> dict:
         "sampling_period": [{"scenario.h": 0.05}],
         "forgetting": [{"trackers.forgetting": 0.95}],
     }
+    cfg["loop"]["sweeps"] = {"bandwidth": [{"loop.bandwidth_hz": 2.0}]}
     # The default blackout (100 s) is beyond the 12 s run: the same 2 s gap, half-way through.
     cfg["faults"]["scenarios"]["blackout"] = {"blackout": {"start_s": 6.0, "duration_s": 2.0}}
     return cfg

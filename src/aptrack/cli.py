@@ -280,6 +280,30 @@ def _cmd_closed_metrics(args: argparse.Namespace, cfg: dict) -> None:
             write(tmp)
 
 
+def _cmd_closed_sweep(args: argparse.Namespace, cfg: dict) -> None:
+    import json
+
+    from . import evaluate, experiment, measure, scenario, store
+
+    pcfg = config_mod.loop_sweep_point(cfg, args.sweep, args.point)
+    data = measure.measurements(scenario.build(pcfg["scenario"]), pcfg)
+    extra = {
+        "sweep": f"loop_{args.sweep}",
+        "point": args.point,
+        "setting": json.dumps(cfg["loop"]["sweeps"][args.sweep][args.point], sort_keys=True),
+    }
+    variants = cfg["loop"]["sweep_variants"]
+    pointing = {v: experiment.run_closed(pcfg, v, data).pointing for v in variants}
+    per_run, _ = experiment.evaluate(data["truth"], data["t"], pointing, pcfg)
+    rows = evaluate.summarise(per_run, pcfg, extra)
+    first, *rest = variants
+    ratio_rows = experiment.ratio_rows(per_run, pcfg, [(o, first) for o in rest], extra)
+    with atomic_path(args.indicators) as tmp:
+        store.save_csv(tmp, rows)
+    with atomic_path(args.ratios) as tmp:
+        store.save_csv(tmp, ratio_rows)
+
+
 def _cmd_tab1(args: argparse.Namespace, cfg: dict) -> None:
     from . import store
 
@@ -341,6 +365,7 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "collect": (_cmd_collect, "merge Tab. 1's and the sweeps' indicators into long form"),
     "closed": (_cmd_closed, "run one variant in the closed pointing loop on every run"),
     "closed-metrics": (_cmd_closed_metrics, "Tab. 1's indicators, ratios and bands, closed loop"),
+    "closed-sweep": (_cmd_closed_sweep, "one closed-loop sweep point: the sweep variants rerun"),
     "tab1": (_cmd_tab1, "Tab. 1 in both loops: the open and the closed rows with a loop column"),
     "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
@@ -419,6 +444,12 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--ratios", _REQ),
         ("--tab1", _REQ),
         ("--fig4-data", _REQ),
+    ],
+    "closed-sweep": [
+        ("--sweep", {**_REQ, "help": "a key of loop.sweeps"}),
+        ("--point", {**_REQ, "type": int, "help": "the point's index"}),
+        ("--indicators", _REQ),
+        ("--ratios", _REQ),
     ],
     "tab1": [("--open", _REQ), ("--closed", _REQ), ("--out", _REQ)],
     "fig4": [("--data", {**_REQ, "help": "Fig. 4 bands .npz"}), ("--out", _PNG)],

@@ -172,6 +172,9 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
     for name in ("rls_pf", "kalman"):
         if name not in cfg["loop"]["variants"]:
             raise ConfigError("loop.variants", f"Tab. 1 in the closed loop needs {name!r}")
+    for i, name in enumerate(cfg["loop"]["sweep_variants"]):
+        if name != "oracle" and name not in cfg["variants"]:
+            raise ConfigError(f"loop.sweep_variants[{i}]", f"{name!r} is not a defined variant")
     for i, pair in enumerate(cfg["metrics"]["ratios"]):
         for name in pair:
             if name not in cfg["variants"]:
@@ -336,13 +339,26 @@ def sweep_track_key(point: Mapping[str, Any], variant: str) -> str:
     ).hexdigest()[:16]
 
 
+def loop_sweep_point(cfg: Mapping[str, Any], name: str, index: int) -> dict:
+    """The config of one closed-loop sweep point (``loop.sweeps``), on the sweeps' run count."""
+    point = apply_overrides(cfg, cfg["loop"]["sweeps"][name][index])
+    point["monte_carlo"] = {**point["monte_carlo"], "runs": cfg["sweeps"]["runs"]}
+    return point
+
+
 def _check_sweeps(cfg: Mapping[str, Any]) -> None:
     for name in cfg["sweeps"]["variants"]:
         if name not in cfg["variants"]:
             raise ConfigError("sweeps.variants", f"{name!r} is not a defined variant")
-    for name, points in cfg["sweeps"]["points"].items():
+    for section, sweeps in (("sweeps.points", cfg["sweeps"]["points"]),
+                            ("loop.sweeps", cfg["loop"]["sweeps"])):
+        _check_points(cfg, section, sweeps)
+
+
+def _check_points(cfg: Mapping[str, Any], section: str, sweeps: Mapping[str, Any]) -> None:
+    for name, points in sweeps.items():
         for i, overrides in enumerate(points):
-            where = f"sweeps.points.{name}[{i}]"
+            where = f"{section}.{name}[{i}]"
             try:
                 point = apply_overrides(cfg, overrides)
             except (KeyError, TypeError) as exc:

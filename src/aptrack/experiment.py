@@ -157,7 +157,7 @@ def loop_options(cfg: Mapping[str, Any]) -> dict[str, Any]:
     """
     out = {}
     for key, value in cfg["loop"].items():
-        if key in ("mode", "variants", "sweeps"):
+        if key in ("mode", "variants", "sweeps", "sweep_variants"):
             continue
         out[key] = np.inf if value is None else value
     return out

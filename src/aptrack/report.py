@@ -818,3 +818,34 @@ def loop_text(
             f"({ratio_verdict(lo, hi)})."
         )
     return " ".join(parts)
+
+
+def loop_sweep_rows(
+    summary: list[dict[str, str]], ratios: list[dict[str, str]], axis: str
+) -> list[dict[str, str]]:
+    """The closed loop's sensitivity: each tracker's RMSE and lose-tracking per sweep point.
+
+    With the paired RMSE ratio of the others to the first of ``loop.sweep_variants``.
+    """
+    rows = []
+    points = sorted(
+        {(r["sweep"], int(r["point"]), r["setting"]) for r in summary
+         if r["sweep"].startswith("loop_")}
+    )
+    for sweep, point, setting in points:
+        here = [r for r in summary if r["sweep"] == sweep and int(r["point"]) == point
+                and r["axis"] == axis]
+        row = {"sweep": sweep.removeprefix("loop_"), "setting": setting}
+        for r in here:
+            if r["indicator"] in ("rmse", "lose_tracking"):
+                row[f"{r['tracker']} {r['indicator']} / {r['unit']}"] = with_ci(
+                    *map(float, (r["mean"], r["ci_low"], r["ci_high"])), 3
+                )
+        for r in ratios:
+            if (r["sweep"] == sweep and int(r["point"]) == point and r["axis"] == axis
+                    and r["indicator"] == "rmse"):
+                row[f"{r['numerator']}/{r['denominator']} RMSE"] = with_ci(
+                    *map(float, (r["ratio"], r["ci_low"], r["ci_high"])), 3
+                )
+        rows.append(row)
+    return rows
