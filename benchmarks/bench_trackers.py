@@ -15,6 +15,9 @@ data/). Single-core figures: the kernel runs one thread, and nothing else should
 (d) peak memory at T = 100 000 (N = 1 000, one run): tracemalloc's peak of numpy's allocations
     and the growth of the process's resident set, against the size of the outputs.
 (e) the compile cost: a fresh process with an empty numba cache, and one with the cache filled.
+(g) the closed pointing loop (``aptrack.loop.simulate``, one axis, R = 100 runs, N = 1000): the
+    cost per frame of ``rls_pf`` in the loop beside its open-loop whole-series cost on the same
+    runs, and the loop's own cost per frame (camera, command, servo: the oracle's run).
 (f) the compiled PF stepped frame by frame (``trackers.make``: predict() and update() over all
     runs of a frame per call, as the closed loop drives it) beside the whole-series kernel
     (``trackers.track``) on the same R = 100 x N = 1000 batch.
@@ -127,6 +130,28 @@ def stepped_per_particle_step(z: np.ndarray, h: float, n: int, repeats: int) -> 
     return median_time(run, repeats) / (z.size * n)
 
 
+def closed_loop_costs(z: np.ndarray, h: float, repeats: int) -> dict[str, float]:
+    """Seconds per frame: rls_pf closed loop, rls_pf open loop, and the loop alone (oracle)."""
+    from aptrack import loop
+
+    truth = z.mean(axis=0)  # a smooth angle of the scenario's scale (the runs' average)
+    runs, frames = z.shape
+    truth_r = np.broadcast_to(truth, z.shape)
+
+    def closed(method):
+        return lambda: loop.simulate(truth_r, h, method, seed=3, n_particles=1000)
+
+    def open_() -> None:
+        trackers.track(z, h, "rls_pf", seed=3, n_particles=1000)
+
+    return {
+        "closed_s_per_frame": median_time(closed("rls_pf"), repeats) / frames,
+        "open_s_per_frame": median_time(open_, repeats) / frames,
+        "loop_only_s_per_frame": median_time(closed(loop.ORACLE), repeats) / frames,
+        "runs": runs,
+    }
+
+
 def fit_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     c1, c0 = np.polyfit(x, y, 1)
     return float(c0), float(c1)
@@ -211,6 +236,9 @@ def main(argv: list[str] | None = None) -> dict:
     stepped = stepped_per_particle_step(zb, h, 1000, max(1, repeats // 2 + 1))
     results["f"] = {"runs": runs, "whole_series_ns": fast * 1e9, "stepped_ns": stepped * 1e9,
                     "ratio_stepped_over_whole": stepped / fast}
+    g = closed_loop_costs(zb, h, max(1, repeats // 2 + 1))
+    g["ratio_closed_over_open"] = g["closed_s_per_frame"] / g["open_s_per_frame"]
+    results["g"] = g
 
     # (c) scaling in N and in T.
     Ns = [100, 1000, 10000]
@@ -275,6 +303,11 @@ def report(r: dict) -> None:
           f"{r['d_small']['tracemalloc_peak_MB']:.2f} MB)")
     print(f"(e) import + first rls_pf call: cold cache {e['cold_s']:.1f} s, warm cache "
           f"{e['warm_s']:.2f} s (import + kalman only: {e['kalman_only_s']:.2f} s)")
+    g = r["g"]
+    print(f"(g) closed loop, R = {g['runs']} x N = 1000, one axis: rls_pf "
+          f"{g['closed_s_per_frame'] * 1e3:.2f} ms/frame in the loop against "
+          f"{g['open_s_per_frame'] * 1e3:.2f} ms open: ratio {g['ratio_closed_over_open']:.2f} "
+          f"(goal <= 1.3); the loop alone (oracle) {g['loop_only_s_per_frame'] * 1e6:.0f} us/frame")
     f = r["f"]
     print(f"(f) R = {f['runs']} x N = 1000 stepped frame by frame: {f['stepped_ns']:.2f} "
           f"ns/particle-step against {f['whole_series_ns']:.2f} whole-series: ratio "
