@@ -27,7 +27,7 @@ measurement:
 
 trackers:  # shared by every tracker unless a variant overrides it; SI units (rad, s)
   meas_std: 2.0e-4  # measurement noise std the trackers assume, rad: the sensor's own (measurement.meas_std_mrad), a tracker that knows its sensor
-  process_noise: 1.0e-4  # PSD q of the jerk noise n(t), rad^2/s^5, for every tracker: the acceleration of a white-jerk model wanders by sqrt(q t), 10 mrad/s^2 in 1 s, the order of the path's largest angular acceleration (17 mrad/s^2 when the last segment starts)
+  process_noise: 1.0e-4  # PSD q of the jerk noise n(t), rad^2/s^5, for every third-order tracker (rls_pf, kalman, rls_kf, singer, the imm's kalman mode; cv and cs have their own noise below): the acceleration of a white-jerk model wanders by sqrt(q t), 10 mrad/s^2 in 1 s, the order of the path's largest angular acceleration (17 mrad/s^2 when the last segment starts)
   process_noise_model: held  # n(t) held over each step, entering like b (DESIGN.md; rank one, as the paper's eq. 3 discretises); exact = the full-rank white-noise integral (Kalman filters only)
   prior_std: [2.0e-4, 0.05, 0.01]  # initial state std about (first measurement, 0, 0): angle as the sensor, rate 50 mrad/s and acceleration 10 mrad/s^2 (2.5x and 0.6x the path's largest), the hand-over from acquisition
   n_particles: 1000  # particles of the PF: the usual order for a 3-state bootstrap filter; the count sweep shows what fewer or more do
@@ -49,6 +49,14 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   identify_gate: 10.0  # validation gate of the identification's feed, in predictive std (sqrt(prediction variance + meas_std^2)): a measurement farther than that from the prediction is not fed to eq. (5)-(6); 10 std never rejects Gaussian noise (p ~ 1e-23; 0 of 1.2 million samples rejected on the default scenario) but keeps one gross outlier (1e200 rad, say) from throwing (a, b) off for good; a filter made overconfident by a wrong model would gate its own identification (the positive-control tests switch it off); null = feed everything, as the paper
   likelihood_df: 3.0  # degrees of freedom of the student_t likelihood: 3, the heaviest tails with a finite variance
   pf_process_noise: null  # the PF's own process noise PSD, rad^2/s^5; null = process_noise, the same model as the Kalman filter
+  cv_process_noise: 1.0e-5  # PSD of the white acceleration of the constant-velocity model (cv, the imm's cv mode), rad^2/s^3: the velocity change over a frame, sqrt(q h) = 0.45 mrad/s, of the order of the path's largest angular acceleration times h (17 mrad/s^2 x 0.02 s = 0.34 mrad/s), Bar-Shalom's rule for a nearly-constant-velocity filter; cv_tuned takes the tuning rule's
+  tau: 10.0  # maneuver time constant of the Singer and current-statistical models (a = -1/tau), s: the path's angular acceleration turns with the heading, by 1 rad in 9.5 s on the 6 deg/s circles; Singer's stationary acceleration std is then sqrt(q tau / 2) = 22 mrad/s^2, the order of the path's largest (17)
+  a_max: 0.05  # largest angular acceleration the current statistical model expects, rad/s^2: three times the path's largest (17 mrad/s^2), Zhou's bound on the maneuver, set above what occurs
+  ghk_gains: null  # [g, h, k] of the alpha-beta-gamma tracker in filterpy's convention (x += g y, dx += h y / dt, ddx += 2 k y / dt^2); null = the critically damped gains of ghk_theta
+  ghk_theta: 0.91  # critical-damping parameter of the ghk gains (g = 1 - theta^3, h = 1.5 (1 - theta^2)(1 - theta), k = 0.5 (1 - theta)^3): 0.91 gives g = 0.246, the position gain of the default kalman's steady state, i.e. the same bandwidth from the classical one-parameter family
+  modes: [{method: cv}, {method: kalman}]  # the imm's modes: a quiet constant-velocity mode (cv_process_noise) and the constant-acceleration kalman (process_noise) for the turns and the acceleration, the textbook pair for a target that alternates between cruising and maneuvering (Bar-Shalom, Li & Kirubarajan, Sec. 11.7); each mode takes this section's options unless its spec overrides them
+  mode_transition: [[0.99, 0.01], [0.01, 0.99]]  # the imm's per-frame mode transition matrix, row-stochastic (M[i][j] = P(i -> j)): a mean sojourn of 100 frames (2 s), shorter than every segment (5-30 s) so a switch is followed within a segment
+  mode_prior: [0.5, 0.5]  # the imm's mode probabilities at the hand-over: no preference
 
 tuning:  # the tuned-fair baseline: a stated, tracker-blind rule, applied on runs never used for Tab. 1
   runs: 20  # held-out noise realisations (their own seed stream) the grid is scored on

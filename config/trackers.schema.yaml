@@ -3,7 +3,7 @@
 $schema: https://json-schema.org/draft/2020-12/schema
 $defs:
   method:
-    enum: [rls_pf, kalman, rls_kf]
+    enum: [rls_pf, kalman, rls_kf, cv, singer, cs, imm, ghk]
   tracker_params:
     type: object
     properties:
@@ -12,6 +12,10 @@ $defs:
         items: {type: number}
         minItems: 2
         maxItems: 2
+      a_max:
+        oneOf:
+        - {type: number, exclusiveMinimum: 0}
+        - {const: tuned}
       alpha: {type: number, exclusiveMinimum: 0}
       b_bounds:
         oneOf:
@@ -20,6 +24,10 @@ $defs:
           items: {type: number}
           minItems: 2
           maxItems: 2
+      cv_process_noise:
+        oneOf:
+        - {type: number, minimum: 0}
+        - {const: tuned}
       estimator:
         enum: [ls, iv]
       fixed_params:
@@ -30,6 +38,17 @@ $defs:
           minItems: 2
           maxItems: 2
       forgetting: {type: number, exclusiveMinimum: 0, maximum: 1}
+      ghk_gains:
+        oneOf:
+        - {type: 'null'}
+        - type: array
+          items: {type: number, minimum: 0}
+          minItems: 3
+          maxItems: 3
+      ghk_theta:
+        oneOf:
+        - {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+        - {const: tuned}
       identify_from:
         enum: [measurements, filtered]
       identify_gate:
@@ -45,6 +64,25 @@ $defs:
         enum: [gaussian, student_t]
       likelihood_df: {type: number, exclusiveMinimum: 0}
       meas_std: {type: number, exclusiveMinimum: 0}
+      mode_prior:
+        type: array
+        minItems: 2
+        items: {type: number, minimum: 0, maximum: 1}
+      mode_transition:
+        type: array
+        minItems: 2
+        items:
+          type: array
+          items: {type: number, minimum: 0, maximum: 1}
+      modes:
+        type: array
+        minItems: 2
+        items:
+          type: object
+          required: [method]
+          properties:
+            method:
+              enum: [cs, cv, kalman, singer]
       n_particles: {type: integer, minimum: 1, maximum: 10000000}
       pf_process_noise:
         oneOf:
@@ -76,9 +114,14 @@ $defs:
         minItems: 2
         maxItems: 2
       rls_windup_factor: {type: number, exclusiveMinimum: 0}
+      tau:
+        oneOf:
+        - {type: number, exclusiveMinimum: 0}
+        - {const: tuned}
   trackers_section:
     $ref: '#/$defs/tracker_params'
-    required: [a_bounds, alpha, b_bounds, estimator, fixed_params, forgetting, identify_from, identify_gate,
-      kalman_params, likelihood, likelihood_df, meas_std, n_particles, pf_process_noise, prior_std, process_noise,
-      process_noise_model, regularisation, resample_threshold, resampling, rls_prior, rls_prior_std, rls_windup_factor]
+    required: [a_bounds, a_max, alpha, b_bounds, cv_process_noise, estimator, fixed_params, forgetting,
+      ghk_gains, ghk_theta, identify_from, identify_gate, kalman_params, likelihood, likelihood_df, meas_std,
+      mode_prior, mode_transition, modes, n_particles, pf_process_noise, prior_std, process_noise, process_noise_model,
+      regularisation, resample_threshold, resampling, rls_prior, rls_prior_std, rls_windup_factor, tau]
     unevaluatedProperties: false

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import kalman, rls_pf
+from . import cv, ghk, imm, kalman, rls_pf, singer
 from .base import (
     SHARED,
     Entry,
@@ -51,7 +51,11 @@ from .identification import rls_prior_cov
 from .rls_pf import LIKELIHOODS, _regularise, log_likelihood
 
 #: Every tracker, by method name.
-REGISTRY: dict[str, Entry] = {e.name: e for e in (*rls_pf.ENTRIES, *kalman.ENTRIES)}
+REGISTRY: dict[str, Entry] = {
+    e.name: e
+    for e in (*rls_pf.ENTRIES, *kalman.ENTRIES, *cv.ENTRIES, *singer.ENTRIES, *imm.ENTRIES,
+              *ghk.ENTRIES)
+}
 METHODS = tuple(REGISTRY)
 #: Engines of each tracker, the default ("auto") first.
 ENGINES = {name: e.engines for name, e in REGISTRY.items()}

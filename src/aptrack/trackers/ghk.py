@@ -1,0 +1,113 @@
+"""``ghk``: the alpha-beta-gamma (g-h-k) fixed-gain tracker, the paper's other classical rival.
+
+State (angle, rate, acceleration), carried by the constant-acceleration polynomial and corrected
+with fixed gains [g, h, k] in filterpy's convention (``filterpy.gh.GHKFilter``; Brookner,
+"Tracking and Kalman Filtering Made Easy", ch. 1):
+
+    x_p = x + dx dt + ddx dt^2 / 2,   dx_p = dx + ddx dt,   ddx_p = ddx      (prediction)
+    y = z - x_p,   x = x_p + g y,   dx = dx_p + h y / dt,   ddx = ddx_p + 2 k y / dt^2,
+
+the predicted angle being filterpy's ``x_prediction``. A missing measurement leaves the
+prediction in place (y = 0). The hand-over sets (z0, 0, 0), the mean of the shared prior; a
+fixed-gain filter has no covariance, so it takes none of the shared options.
+
+The gains: ``ghk_gains`` [g, h, k] if given; by default (``null``) the critically damped
+(fading-memory) filter of one parameter theta (filterpy's ``critical_damping_parameters(theta,
+order=3)``): g = 1 - theta^3, h = 1.5 (1 - theta^2)(1 - theta), k = 0.5 (1 - theta)^3, which
+discounts a residual i steps old by theta^i.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .base import Filter, Option, _nullable
+from .linear import BaselineEntry
+
+GHK_GAINS = Option(
+    "ghk_gains",
+    None,
+    _nullable({"type": "array", "items": {"type": "number", "minimum": 0}, "minItems": 3,
+               "maxItems": 3}),
+    "",
+    "[g, h, k] of the ghk tracker in filterpy's convention; null = critically damped at ghk_theta",
+)
+GHK_THETA = Option(
+    "ghk_theta",
+    0.91,
+    {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 1},
+    "",
+    "critical-damping parameter theta of the ghk tracker's gains (used when ghk_gains is null)",
+    tunable=True,
+)
+
+
+def critical_damping(theta: float) -> tuple[float, float, float]:
+    """The critically damped g-h-k gains of theta (Brookner; filterpy's order-3 formula)."""
+    return 1.0 - theta**3, 1.5 * (1.0 - theta**2) * (1.0 - theta), 0.5 * (1.0 - theta) ** 3
+
+
+def gains(opts: dict[str, Any]) -> tuple[float, float, float]:
+    """[g, h, k] from the options: ``ghk_gains``, or critical damping at ``ghk_theta``."""
+    if opts.get("ghk_gains") is not None:
+        g, h, k = (float(v) for v in opts["ghk_gains"])
+        return g, h, k
+    return critical_damping(float(opts["ghk_theta"]))
+
+
+class GHKFilter(Filter):
+    """The g-h-k tracker over S runs (see the module docstring)."""
+
+    def __init__(self, h: float, runs: int, opts: dict[str, Any]):
+        super().__init__(h, runs)
+        self.g, self.hg, self.k = gains(opts)
+        self.m = np.full((runs, 3), np.nan)
+
+    def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
+        m0 = np.zeros((self.runs, 3))
+        m0[:, 0] = z
+        self.m = np.where(new[:, None], m0, self.m)
+        self.prediction = np.where(new, z, self.prediction)
+
+    def _predict(self) -> None:
+        dt = self.h
+        x, dx, ddx = self.m[:, 0], self.m[:, 1], self.m[:, 2]
+        # NaN rows (runs not handed over) stay NaN.
+        self.m = np.stack([x + dx * dt + 0.5 * ddx * dt**2, dx + ddx * dt, ddx], axis=-1)
+        self.prediction = self.m[:, 0].copy()
+
+    def _update(self, z: NDArray[np.float64]) -> None:
+        seen = np.isfinite(z) & self.live
+        if not seen.any():
+            return
+        dt = self.h
+        y = np.where(seen, z - self.m[:, 0], 0.0)
+        self.m = self.m + y[:, None] * np.array([self.g, self.hg / dt, 2.0 * self.k / dt**2])
+
+    def _mean(self) -> NDArray[np.float64]:
+        return self.m.copy()
+
+    def _extrapolate(self, dt: float) -> NDArray[np.float64]:
+        if not (np.isfinite(dt) and dt >= 0):
+            raise ValueError(f"dt must be >= 0, got {dt!r}")
+        x, dx, ddx = self.m[:, 0], self.m[:, 1], self.m[:, 2]
+        return np.stack([x + dx * dt + 0.5 * ddx * dt**2, dx + ddx * dt, ddx], axis=-1)
+
+
+def _ghk(h: float, seeds: list, opts: dict[str, Any], engine: str) -> GHKFilter:
+    return GHKFilter(h, len(seeds), opts)
+
+
+ENTRIES = (
+    BaselineEntry(
+        "ghk",
+        _ghk,
+        ("numpy",),
+        (GHK_GAINS, GHK_THETA),
+        "alpha-beta-gamma (g-h-k) fixed-gain tracker",
+        shared=(),
+    ),
+)

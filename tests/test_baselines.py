@@ -1,0 +1,361 @@
+"""The classical baselines (cv, singer, cs, imm, ghk), each against an independent reference.
+
+References: filterpy's ``KalmanFilter`` with filterpy's own discretizations (cv, singer),
+a plain per-run loop written from the textbook equations (cs, which no library has), filterpy's
+``IMMEstimator`` with the predictive mean taken from its ``cbar`` and its filters (imm), and
+filterpy's ``GHKFilter`` (ghk). Then what every tracker owes the interface: stepping equals
+``track``, batched equals single runs, NaN coasts, the hand-over of base.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from filterpy.common import Q_continuous_white_noise, van_loan_discretization
+from filterpy.gh import GHKFilter, critical_damping_parameters
+from filterpy.kalman import IMMEstimator, KalmanFilter
+
+from aptrack import trackers
+from aptrack.trackers import ghk, imm
+
+H = 0.02
+BASELINES = ("cv", "singer", "cs", "imm", "ghk")
+PRIOR = np.asarray(trackers.DEFAULTS["prior_std"])
+R = trackers.DEFAULTS["meas_std"] ** 2
+
+
+def angles(runs: int = 3, T: int = 600, seed: int = 4) -> np.ndarray:
+    """A maneuvering angle (two sinusoids and a late acceleration) seen with 0.2 mrad noise."""
+    t = np.arange(T) * H
+    truth = 0.3 + 0.05 * np.sin(0.6 * t) + 0.02 * np.sin(1.7 * t + 1.0)
+    truth = truth + 0.01 * np.clip(t - 0.7 * t[-1], 0, None) ** 2
+    rng = np.random.default_rng(seed)
+    return truth + 2e-4 * rng.standard_normal((runs, T))
+
+
+def filterpy_kf(z: np.ndarray, F: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """filterpy's KalmanFilter over one series from the shared prior: (predicted, filtered)."""
+    n = F.shape[0]
+    kf = KalmanFilter(dim_x=n, dim_z=1)
+    kf.x = np.r_[z[0], np.zeros(n - 1)].reshape(n, 1)
+    kf.P = np.diag(PRIOR[:n] ** 2)
+    kf.F, kf.Q = F, Q
+    kf.H = np.eye(1, n)
+    kf.R = np.array([[R]])
+    pred, filt = np.empty(z.size), np.zeros((z.size, 3))
+    for k, zk in enumerate(z):
+        if k:
+            kf.predict()
+        pred[k] = kf.x[0, 0]
+        kf.update(None if np.isnan(zk) else zk)
+        filt[k, :n] = kf.x[:, 0]
+    return pred, filt
+
+
+def assert_matches(res, ref_pred, ref_filt, atol_pred=1e-12, atol_filt=1e-9):
+    np.testing.assert_allclose(res.predicted, ref_pred, rtol=0, atol=atol_pred)
+    np.testing.assert_allclose(res.filtered, ref_filt, rtol=1e-9, atol=atol_filt)
+
+
+@pytest.mark.parametrize("gap", [False, True], ids=["clean", "with-gaps"])
+def test_cv_equals_filterpy_kalman_with_continuous_white_noise(gap):
+    z = angles()
+    if gap:
+        z[:, 100:140] = np.nan
+        z[1, 300] = np.nan
+    q = 3e-5
+    F = np.array([[1.0, H], [0.0, 1.0]])
+    Q = Q_continuous_white_noise(2, H, q)
+    res = trackers.track(z, H, "cv", cv_process_noise=q, process_noise_model="exact")
+    refs = [filterpy_kf(zi, F, Q) for zi in z]
+    assert_matches(res, np.array([r[0] for r in refs]), np.array([r[1] for r in refs]))
+
+
+def test_singer_equals_filterpy_kalman_with_van_loan():
+    z = angles()
+    q, tau = 2e-4, 3.0
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0 / tau]])
+    F, Q = van_loan_discretization(A, np.array([[0.0], [0.0], [math.sqrt(q)]]), H)
+    res = trackers.track(z, H, "singer", tau=tau, process_noise=q, process_noise_model="exact")
+    refs = [filterpy_kf(zi, F, Q) for zi in z]
+    # van Loan's expm of a 6 x 6 block matrix is good to about 1e-13 relative.
+    assert_matches(res, np.array([r[0] for r in refs]), np.array([r[1] for r in refs]),
+                   atol_pred=1e-11, atol_filt=1e-8)
+
+
+@pytest.mark.parametrize("method", ["cv", "singer", "cs"])
+def test_numpy_engine_equals_filterpy_engine(method):
+    z = angles()
+    z[0, 50:60] = np.nan
+    a = trackers.track(z, H, method)
+    b = trackers.track(z, H, method, engine="filterpy")
+    np.testing.assert_allclose(a.predicted, b.predicted, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.filtered, b.filtered, rtol=1e-9, atol=1e-9)
+
+
+def cs_textbook(z: np.ndarray, T: float, tau: float, a_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zhou's current statistical model filter, written from the textbook, one run, scalars.
+
+    alpha = 1/tau; Phi and U as Zhou & Kumar (1984) give them, Q Singer's closed form times
+    2 alpha sigma_a^2, sigma_a^2 = (4 - pi)/pi (a_max - |a_bar|)^2, a_bar the last filtered
+    acceleration.
+    """
+    al = 1.0 / tau
+    e = math.exp(-al * T)
+    e2 = math.exp(-2 * al * T)
+    Phi = np.array([[1, T, (al * T - 1 + e) / al**2], [0, 1, (1 - e) / al], [0, 0, e]])
+    U = np.array([(-T + al * T**2 / 2 + (1 - e) / al) / al, T - (1 - e) / al, 1 - e])
+    q11 = (1 - e2 + 2 * al * T + 2 * al**3 * T**3 / 3 - 2 * al**2 * T**2 - 4 * al * T * e) / (
+        2 * al**5
+    )
+    q12 = (e2 + 1 - 2 * e + 2 * al * T * e - 2 * al * T + al**2 * T**2) / (2 * al**4)
+    q13 = (1 - e2 - 2 * al * T * e) / (2 * al**3)
+    q22 = (4 * e - 3 - e2 + 2 * al * T) / (2 * al**3)
+    q23 = (e2 + 1 - 2 * e) / (2 * al**2)
+    q33 = (1 - e2) / (2 * al)
+    Qs = np.array([[q11, q12, q13], [q12, q22, q23], [q13, q23, q33]])
+    x = np.array([z[0], 0.0, 0.0])
+    P = np.diag(PRIOR**2)
+    pred, filt = np.empty(z.size), np.empty((z.size, 3))
+    for k, zk in enumerate(z):
+        if k:
+            a_bar = x[2]
+            sigma2 = (4 - math.pi) / math.pi * (a_max - abs(a_bar)) ** 2
+            x = Phi @ x + U * a_bar
+            P = Phi @ P @ Phi.T + 2 * al * sigma2 * Qs
+        pred[k] = x[0]
+        if not np.isnan(zk):
+            S = P[0, 0] + R
+            K = P[:, 0] / S
+            x = x + K * (zk - x[0])
+            P = (np.eye(3) - np.outer(K, [1, 0, 0])) @ P
+        filt[k] = x
+    return pred, filt
+
+
+def test_cs_equals_textbook_loop():
+    z = angles()
+    z[2, 200:230] = np.nan
+    # |a_bar| passes a_max (the textbook's variance grows again) but not the 2 a_max cap.
+    tau, a_max = 4.0, 0.06
+    res = trackers.track(z, H, "cs", tau=tau, a_max=a_max, process_noise_model="exact")
+    refs = [cs_textbook(zi, H, tau, a_max) for zi in z]
+    # Singer's closed-form Q cancels like eps / (alpha T)^5 in q11 at alpha T = 0.005: the
+    # textbook's own formula is the less accurate side here (about 1e-7 relative in q11).
+    assert_matches(res, np.array([r[0] for r in refs]), np.array([r[1] for r in refs]),
+                   atol_pred=1e-10, atol_filt=1e-7)
+
+
+def test_cs_adapts_its_noise_to_the_acceleration():
+    # The same filter with a_max far above the path's acceleration opens its noise wide; at
+    # a_max just above it, it is quieter: the two must differ, and the one at the edge lags less
+    # in the noise-free late acceleration... as the formula says, only the variance changes.
+    z = angles(runs=1)
+    wide = trackers.track(z, H, "cs", a_max=1.0).predicted
+    narrow = trackers.track(z, H, "cs", a_max=0.02).predicted
+    assert np.max(np.abs(wide - narrow)) > 1e-6
+
+
+def imm_reference(z, modes_F, modes_Q, M, mu0):
+    """filterpy's IMMEstimator over one series; the predictive mean from its cbar and filters."""
+    filters = []
+    for F, Q in zip(modes_F, modes_Q, strict=True):
+        kf = KalmanFilter(dim_x=3, dim_z=1)
+        kf.x = np.array([[z[0]], [0.0], [0.0]])
+        kf.P = np.diag(PRIOR**2)
+        kf.F, kf.Q, kf.H, kf.R = F, Q, np.eye(1, 3), np.array([[R]])
+        filters.append(kf)
+    est = IMMEstimator(filters, mu0, M)
+    # The first frame's update starts from the mode prior (filterpy would use mu0 @ M).
+    est.cbar = np.array(mu0, dtype=float)
+    pred, filt, mus = np.empty(z.size), np.empty((z.size, 3)), np.empty((z.size, len(mu0)))
+    for k, zk in enumerate(z):
+        if k:
+            est.predict()
+        pred[k] = sum(c * f.x[0, 0] for c, f in zip(est.cbar, est.filters, strict=True))
+        if np.isnan(zk):
+            # filterpy's update(None) re-weights the modes with stale likelihoods: coast by hand.
+            est.mu = est.cbar.copy()
+            est._compute_mixing_probabilities()
+            est._compute_state_estimate()
+        else:
+            est.update(zk)
+        filt[k] = est.x[:, 0]
+        mus[k] = est.mu
+    return pred, filt, mus
+
+
+@pytest.mark.parametrize("gap", [False, True], ids=["clean", "with-gaps"])
+def test_imm_equals_filterpy_imm_estimator(gap):
+    z = angles()
+    if gap:
+        z[:, 150:170] = np.nan
+    q_cv, q_ca = 2e-5, 1e-3
+    M = np.array([[0.97, 0.03], [0.05, 0.95]])
+    mu0 = np.array([0.3, 0.7])
+    F_cv = np.array([[1.0, H, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
+    Q_cv = np.zeros((3, 3))
+    Q_cv[:2, :2] = Q_continuous_white_noise(2, H, q_cv)
+    F_ca = np.array([[1.0, H, H**2 / 2], [0.0, 1.0, H], [0.0, 0.0, 1.0]])
+    Q_ca = Q_continuous_white_noise(3, H, q_ca)
+    f = trackers.make(
+        "imm", H, runs=z.shape[0], modes=[{"method": "cv"}, {"method": "kalman"}],
+        mode_transition=M.tolist(), mode_prior=mu0.tolist(), cv_process_noise=q_cv,
+        process_noise=q_ca, process_noise_model="exact",
+    )
+    pred, filt, mus = (np.empty(z.shape), np.empty((*z.shape, 3)), np.empty((*z.shape, 2)))
+    for k in range(z.shape[1]):
+        if k:
+            f.predict()
+        f.update(z[:, k])
+        pred[:, k], filt[:, k], mus[:, k] = f.prediction, f.mean, f.mode_probabilities
+    refs = [imm_reference(zi, (F_cv, F_ca), (Q_cv, Q_ca), M, mu0) for zi in z]
+    np.testing.assert_allclose(pred, [r[0] for r in refs], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(filt, [r[1] for r in refs], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(mus, [r[2] for r in refs], rtol=0, atol=1e-9)
+    # The modes must have mattered, or the test proves little.
+    assert np.ptp(mus[..., 0]) > 0.5
+
+
+def test_imm_of_one_model_twice_is_that_kalman_filter():
+    z = angles()
+    a = trackers.track(z, H, "imm", modes=[{"method": "kalman"}, {"method": "kalman"}])
+    b = trackers.track(z, H, "kalman")
+    np.testing.assert_allclose(a.predicted, b.predicted, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.filtered, b.filtered, rtol=1e-8, atol=1e-10)
+
+
+def test_imm_missing_measurement_leaves_mode_probabilities_at_cbar():
+    z = angles(runs=2)
+    f = trackers.make("imm", H, runs=2)
+    M = np.asarray(trackers.DEFAULTS["mode_transition"])
+    for k in range(200):
+        if k:
+            f.predict()
+        f.update(z[:, k])
+    mu = f.mode_probabilities
+    f.predict()
+    f.update(np.full(2, np.nan))
+    np.testing.assert_allclose(f.mode_probabilities, mu @ M, rtol=0, atol=1e-15)
+
+
+def test_ghk_equals_filterpy_ghk_filter():
+    z = angles()
+    gains = (0.3, 0.05, 0.002)
+    res = trackers.track(z, H, "ghk", ghk_gains=list(gains))
+    for zi, pred, filt in zip(z, res.predicted, res.filtered, strict=True):
+        ref = GHKFilter(x=zi[0], dx=0.0, ddx=0.0, dt=H, g=gains[0], h=gains[1], k=gains[2])
+        ref_pred, ref_filt = [zi[0]], [[zi[0], 0.0, 0.0]]
+        for zk in zi[1:]:
+            ref.update(zk)
+            ref_pred.append(ref.x_prediction)
+            ref_filt.append([ref.x, ref.dx, ref.ddx])
+        np.testing.assert_allclose(pred, ref_pred, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(filt, ref_filt, rtol=1e-9, atol=1e-9)
+
+
+def test_ghk_default_gains_are_filterpy_critical_damping():
+    theta = trackers.DEFAULTS["ghk_theta"]
+    np.testing.assert_allclose(
+        ghk.gains(trackers.DEFAULTS), critical_damping_parameters(theta, order=3), rtol=1e-14
+    )
+
+
+@pytest.mark.parametrize("method", BASELINES)
+def test_stepping_equals_track_and_batched_equals_single(method):
+    z = angles()
+    z[0, :7] = np.nan  # a late hand-over
+    z[1, 40:90] = np.nan  # a gap
+    res = trackers.track(z, H, method)
+    f = trackers.make(method, H, runs=z.shape[0])
+    for k in range(z.shape[1]):
+        if k:
+            p = f.predict()
+            live = np.isfinite(p)
+            np.testing.assert_array_equal(p[live], res.predicted[live, k])
+        f.update(z[:, k])
+        np.testing.assert_array_equal(f.prediction, res.predicted[:, k])
+        np.testing.assert_array_equal(f.mean, res.filtered[:, k])
+    for i in range(z.shape[0]):
+        one = trackers.track(z[i], H, method)
+        np.testing.assert_array_equal(one.predicted, res.predicted[i])
+        np.testing.assert_array_equal(one.filtered, res.filtered[i])
+
+
+@pytest.mark.parametrize("method", BASELINES)
+def test_late_hand_over_is_the_run_started_there(method):
+    z = angles(runs=1)
+    late = z.copy()
+    late[:, :25] = np.nan
+    a = trackers.track(late, H, method)
+    b = trackers.track(z[:, 25:], H, method)
+    assert np.isnan(a.predicted[:, :25]).all() and np.isnan(a.filtered[:, :25]).all()
+    assert a.predicted[0, 25] == z[0, 25]  # the hand-over frame predicts its own measurement
+    np.testing.assert_allclose(a.predicted[:, 25:], b.predicted, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("method", ["cv", "singer", "cs", "ghk"])
+def test_missing_measurement_coasts_on_the_model(method):
+    z = angles(runs=2)
+    f = trackers.make(method, H, runs=2)
+    for k in range(150):
+        if k:
+            f.predict()
+        f.update(z[:, k])
+    ahead = f.extrapolate(2 * H)
+    f.predict()
+    f.update(np.full(2, np.nan))
+    np.testing.assert_allclose(f.predict(), ahead[:, 0], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(f.mean, ahead, rtol=1e-9, atol=1e-12)
+
+
+def test_hand_over_restricts_the_shared_prior_to_the_model_states():
+    z = angles(runs=1, T=1)
+    f = trackers.make("cv", H, runs=1)
+    f.update(z[:, 0])
+    P0 = np.diag(PRIOR[:2] ** 2)
+    K = P0[:, 0] / (P0[0, 0] + R)
+    np.testing.assert_allclose(f.P[0], P0 - np.outer(K, P0[:, 0]), rtol=1e-14)
+    # The acceleration a constant-velocity model assumes, 0, completes the common state.
+    np.testing.assert_array_equal(f.mean[0, 2], 0.0)
+
+
+def test_singer_with_a_long_time_constant_is_the_constant_acceleration_kalman():
+    z = angles()
+    a = trackers.track(z, H, "singer", tau=1e9)
+    b = trackers.track(z, H, "kalman")
+    np.testing.assert_allclose(a.predicted, b.predicted, rtol=0, atol=1e-9)
+
+
+def test_options_in_other_units_are_refused():
+    z = angles(runs=1, T=20)
+    with pytest.raises(TypeError, match="process_noise"):
+        trackers.track(z, H, "cv", process_noise=1e-4)
+    with pytest.raises(TypeError, match="meas_std"):
+        trackers.track(z, H, "ghk", meas_std=1e-4)
+    with pytest.raises(ValueError, match="meas_std"):
+        trackers.track(z, H, "imm", modes=[{"method": "cv", "meas_std": 1.0}, {"method": "kalman"}])
+    with pytest.raises(TypeError, match="a_max"):
+        trackers.track(z, H, "imm", modes=[{"method": "cv", "a_max": 1.0}, {"method": "kalman"}])
+
+
+@pytest.mark.parametrize(
+    ("params", "match"),
+    [
+        ({"mode_transition": [[0.9, 0.2], [0.1, 0.9]]}, "sum to 1"),
+        ({"mode_transition": [[1.0]]}, "mode_transition"),
+        ({"mode_transition": [[0.5, 0.5, 0.0]] * 3}, "2 x 2"),
+        ({"mode_prior": [0.2, 0.2]}, "mode_prior"),
+        ({"modes": [{"method": "rls_pf"}, {"method": "cv"}]}, "modes"),
+    ],
+)
+def test_bad_imm_settings_fail_in_one_line(params, match):
+    with pytest.raises(ValueError, match=match) as err:
+        trackers.make("imm", H, runs=1, **params)
+    assert "\n" not in str(err.value)
+
+
+def test_imm_family_is_the_kalman_family():
+    assert set(imm.FAMILY) == {"cv", "kalman", "singer", "cs"}
