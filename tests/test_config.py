@@ -105,7 +105,7 @@ BAD = [
     ("fov negative", lambda c: c["metrics"].__setitem__("fov_mrad", -3), "metrics.fov_mrad"),
     (
         "unknown tracker method",
-        lambda c: c["variants"]["rls_pf"].__setitem__("method", "imm"),
+        lambda c: c["variants"]["rls_pf"].__setitem__("method", "no_such_tracker"),
         "variants.rls_pf.method",
     ),
     (

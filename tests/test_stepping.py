@@ -164,15 +164,24 @@ def test_an_option_the_tracker_does_not_declare_is_refused(call):
         trackers.make("rls_pf", H, runs=4, n_particles=0)
     with pytest.raises(ValueError, match=r"^meas_std: NaN"):
         trackers.make("kalman", H, runs=4, meas_std=float("nan"))
-    with pytest.raises(ValueError, match="unknown tracker 'imm'"):
-        trackers.make("imm", H, runs=4)
+    with pytest.raises(ValueError, match="unknown tracker 'no_such_tracker'"):
+        trackers.make("no_such_tracker", H, runs=4)
+
+
+#: Shared options a tracker does not take: cv and cs have their own noise in place of the
+#: jerk PSD, a fixed-gain ghk has no noise, sensor or prior covariance at all.
+NOT_TAKEN = {
+    "cv": {"process_noise"},
+    "cs": {"process_noise"},
+    "ghk": {o.name for o in trackers.SHARED},
+}
 
 
 def test_every_tracker_takes_the_shared_options():
     for name, e in trackers.REGISTRY.items():
         declared = e.all_options()
-        for opt in trackers.SHARED:
-            assert opt.name in declared, name
+        missing = {o.name for o in trackers.SHARED} - set(declared)
+        assert missing == NOT_TAKEN.get(name, set()), name
         for opt in declared.values():
             assert opt.reason and isinstance(opt.schema, dict), (name, opt.name)
     assert "prior_std" in trackers.DEFAULTS
@@ -192,7 +201,7 @@ def test_a_variant_setting_an_undeclared_option_is_refused(default_config):
     with pytest.raises(config.ConfigError, match=r"^config error: variants\.kalman_n\.n_particles"):
         config.validate(cfg)
     cfg["variants"].pop("kalman_n")
-    cfg["variants"]["odd"] = {"method": "imm"}
+    cfg["variants"]["odd"] = {"method": "no_such_tracker"}
     with pytest.raises(config.ConfigError, match=r"variants\.odd\.method"):
         config.validate(cfg)
 
