@@ -131,7 +131,7 @@ rule measure:
 
 
 def tuned(variant):
-    return CFG["variants"][variant].get("process_noise") == "tuned"
+    return any(v == "tuned" for v in CFG["variants"][variant].values())
 
 
 rule tune:

@@ -15,6 +15,10 @@ data/). Single-core figures: the kernel runs one thread, and nothing else should
 (d) peak memory at T = 100 000 (N = 1 000, one run): tracemalloc's peak of numpy's allocations
     and the growth of the process's resident set, against the size of the outputs.
 (e) the compile cost: a fresh process with an empty numba cache, and one with the cache filled.
+(f) every other tracker (the Kalman family, imm, ghk) per step on one series and per run-step
+    batched over 100 runs, beside filterpy's own KalmanFilter, 2-mode IMMEstimator and
+    GHKFilter measured in the same run (goal: each Kalman-family tracker, imm included, at most
+    5 us per run-step batched).
 
 (a), (b) and the N scaling run on the default scenario's azimuth with the default sensor noise,
 so the resampling rate is the pipeline's own; the T scaling and the memory on a smooth angle of
@@ -167,12 +171,42 @@ print(time.perf_counter() - t0)
     return {"cold_s": cold, "warm_s": warm, "kalman_only_s": plain}
 
 
+#: Goal of the batched Kalman-family trackers, us per run-step over 100 runs.
+BATCHED_GOAL_US = 5.0
+
+
+def baseline_costs(repeats: int, runs: int) -> dict:
+    """(f): us per step of every non-PF tracker on one series and batched, beside filterpy's."""
+    from aptrack import baselines
+
+    z, h = series(2000, runs)
+    out = {"runs": runs, "steps": z.shape[1], "trackers": {}}
+    for method in trackers.METHODS:
+        if method == "rls_pf":
+            continue
+        trackers.track(z[:2, :50], h, method)  # first call: imports, caches
+        single = median_time(lambda m=method: trackers.track(z[0], h, m), repeats)
+        batched = median_time(lambda m=method: trackers.track(z, h, m), repeats)
+        out["trackers"][method] = {
+            "us_per_step_single": single / z.shape[1] * 1e6,
+            "us_per_run_step_batched": batched / z.size * 1e6,
+        }
+    fp = baselines.filterpy_step_costs(h, steps=z.shape[1], repeats=repeats)
+    out["filterpy_us_per_step"] = {k: v * 1e6 for k, v in fp.items()}
+    return out
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
+    parser.add_argument("--baselines", action="store_true", help="only (f), the baselines")
     args = parser.parse_args(argv)
     repeats = 1 if args.quick else args.repeats
+    if args.baselines:
+        f = baseline_costs(repeats, 20 if args.quick else 100)
+        report_baselines(f)
+        return {"f": f}
     results: dict = {"machine": platform.processor() or platform.machine(), "repeats": repeats}
 
     # Warm up: compile (or load) the kernel before anything is timed.
@@ -225,6 +259,7 @@ def main(argv: list[str] | None = None) -> dict:
     results["d"] = memory_at(100_000)
     results["d_small"] = memory_at(1_000)
     results["e"] = compile_cost()
+    results["f"] = baseline_costs(repeats, runs)
     report(results)
     out = ROOT / "logs" / "benchmarks" / "trackers.json"
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -256,6 +291,20 @@ def report(r: dict) -> None:
           f"{r['d_small']['tracemalloc_peak_MB']:.2f} MB)")
     print(f"(e) import + first rls_pf call: cold cache {e['cold_s']:.1f} s, warm cache "
           f"{e['warm_s']:.2f} s (import + kalman only: {e['kalman_only_s']:.2f} s)")
+    report_baselines(r["f"])
+
+
+def report_baselines(f: dict) -> None:
+    fp = f["filterpy_us_per_step"]
+    print(f"(f) one series ({f['steps']} steps) and batched over {f['runs']} runs; filterpy "
+          f"in the same run: KalmanFilter {fp['KalmanFilter']:.1f}, 2-mode IMMEstimator "
+          f"{fp['IMMEstimator']:.1f}, GHKFilter {fp['GHKFilter']:.1f} us/step")
+    for method, c in f["trackers"].items():
+        ok = "" if method == "ghk" else (
+            " (goal <= 5)" if c["us_per_run_step_batched"] <= BATCHED_GOAL_US else " (ABOVE 5)"
+        )
+        print(f"    {method:8s} {c['us_per_step_single']:7.1f} us/step single, "
+              f"{c['us_per_run_step_batched']:6.2f} us/run-step batched{ok}")
 
 
 if __name__ == "__main__":

@@ -58,10 +58,15 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   mode_transition: [[0.99, 0.01], [0.01, 0.99]]  # the imm's per-frame mode transition matrix, row-stochastic (M[i][j] = P(i -> j)): a mean sojourn of 100 frames (2 s), shorter than every segment (5-30 s) so a switch is followed within a segment
   mode_prior: [0.5, 0.5]  # the imm's mode probabilities at the hand-over: no preference
 
-tuning:  # the tuned-fair baseline: a stated, tracker-blind rule, applied on runs never used for Tab. 1
-  runs: 20  # held-out noise realisations (their own seed stream) the grid is scored on
-  variant: kalman  # the tracker tuned: the paper's Kalman baseline, model unchanged
-  process_noise_grid: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1]  # q candidates, rad^2/s^5, a decade apart; the smallest mean radial RMSE wins
+tuning:  # the tuned-fair baselines: one stated, tracker-blind rule, applied on runs never used for Tab. 1: every combination of a variant's candidates below runs on the held-out runs, the smallest mean RMSE on metrics.tab1_axis wins (no other tracker enters)
+  runs: 20  # held-out noise realisations (their own seed stream) the grids are scored on
+  grids:  # per tuned variant, the candidates of each option it sets to `tuned`, in the option's unit; each grid spans the plausible range, decades for noise intensities
+    kalman_tuned: {process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1]}  # the paper's baseline, model unchanged: q, rad^2/s^5, a decade apart
+    cv_tuned: {cv_process_noise: [1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2]}  # acceleration PSD, rad^2/s^3, a decade apart around the rule of thumb (1e-5)
+    singer_tuned: {process_noise: [1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2], tau: [1.0, 3.0, 10.0, 30.0, 100.0]}  # jerk PSD (rad^2/s^5) and time constant (s): tau from a second (a turn's onset) to beyond the whole 120 s path (Singer tends to the kalman's constant acceleration)
+    cs_tuned: {tau: [1.0, 3.0, 10.0, 30.0, 100.0], a_max: [0.002, 0.005, 0.01, 0.02, 0.05, 0.1]}  # time constant (s) and acceleration bound (rad/s^2): a_max from a tenth of the path's largest acceleration (17 mrad/s^2) to six times it
+    ghk_tuned: {ghk_theta: [0.8, 0.85, 0.88, 0.91, 0.93, 0.95, 0.97]}  # critical-damping theta: memories from about 5 to 33 frames
+    imm_tuned: {cv_process_noise: [1.0e-10, 1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5], process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3]}  # the two modes' noise, a decade apart: a quiet cv mode (rad^2/s^3) and a maneuvering kalman mode (rad^2/s^5)
 
 monte_carlo:
   runs: 100  # independent measurement-noise realisations per tracker, every tracker on the same ones (paired): a 95% CI of about +-0.2 standard deviations
@@ -72,6 +77,16 @@ variants:  # the trackers the pipeline runs: a method and overrides of the track
   rls_kf: {method: rls_kf}  # the same identification driving a Kalman filter: what the particle filter adds
   rls_pf_fixed: {method: rls_pf, fixed_params: [0.0, 0.0]}  # the paper's PF with identification off: what the identification adds
   kalman_tuned: {method: kalman, process_noise: tuned}  # the Kalman baseline with q chosen by the tuning rule above: does the advantage survive a tuned baseline?
+  cv: {method: cv}  # constant-velocity Kalman filter at the rule-of-thumb q (trackers.cv_process_noise): the usual weaker baseline, a candidate for the paper's Kalman row
+  cv_tuned: {method: cv, cv_process_noise: tuned}  # the same with its q chosen by the tuning rule
+  singer: {method: singer}  # Singer's model (eq. 2 with a = -1/tau, b = 0): the fixed choice of the a that rls_pf identifies
+  singer_tuned: {method: singer, process_noise: tuned, tau: tuned}  # Singer with q and tau chosen by the tuning rule: the best fixed (a, 0)
+  cs: {method: cs}  # the current statistical model (a = -1/tau, b = a_hat/tau, adaptive noise): the heuristic choice of both a and b
+  cs_tuned: {method: cs, tau: tuned, a_max: tuned}  # the same with tau and a_max chosen by the tuning rule
+  imm: {method: imm}  # interacting multiple models, cv + kalman (trackers.modes): the maneuver filter the paper dismisses as too heavy
+  imm_tuned: {method: imm, cv_process_noise: tuned, process_noise: tuned}  # the imm with both modes' noise chosen by the tuning rule
+  ghk: {method: ghk}  # alpha-beta-gamma with critically damped gains at the kalman's bandwidth: the fixed-gain tracker the paper names
+  ghk_tuned: {method: ghk, ghk_theta: tuned}  # the same with theta chosen by the tuning rule
 
 metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
   fov_mrad: 3.0  # the fine-tracking field of view, mrad: the paper's 3 mrad, taken as the error radius (lock while |error| <= fov), since the paper compares error margins with it directly

@@ -124,14 +124,18 @@ properties:
   tuning:
     type: object
     additionalProperties: false
-    required: [runs, variant, process_noise_grid]
+    required: [runs, grids]
     properties:
       runs: {type: integer, minimum: 1, maximum: 10000}
-      variant: {type: string}
-      process_noise_grid:
-        type: array
-        minItems: 2
-        items: {type: number, exclusiveMinimum: 0}
+      grids:
+        type: object
+        additionalProperties:
+          type: object
+          minProperties: 1
+          additionalProperties:
+            type: array
+            minItems: 1
+            items: {type: number}
   monte_carlo:
     type: object
     additionalProperties: false

@@ -214,15 +214,17 @@ display(
 # The paper does not say how its Kalman filter was tuned. Beside the paper-like `kalman` (the
 # shared default process noise), `kalman_tuned` takes the process noise that gives the smallest
 # mean RMSE over a grid, scored on held-out runs that Tab. 1 never sees (the rule is blind to
-# the PF).
+# the PF); every `*_tuned` baseline gets its free parameters by the same rule.
 
 # %%
 tuning = report.read_csv("data/tuning.csv")
 display(
     report.table(
-        [{**r, "chosen": "yes" if r["chosen"] == "1" else ""} for r in tuning],
-        {"process_noise": "q / (rad^2/s^5)", "rmse_mrad": "mean RMSE / mrad", "chosen": "chosen"},
-        caption=f"Kalman process-noise grid on {cfg['tuning']['runs']} held-out runs ({AXIS} RMSE)",
+        [r for r in tuning if r["chosen"] == "1"],
+        {"variant": "variant", "option": "option", "value": "chosen value",
+         "rmse_mrad": "mean RMSE / mrad"},
+        caption=f"Each tuned variant's chosen setting (tuning.grids; every point in "
+        f"data/tuning.csv) on {cfg['tuning']['runs']} held-out runs ({AXIS} RMSE)",
     )
 )
 display(Markdown(report.tuned_text(ratios, AXIS)))
@@ -324,6 +326,71 @@ display(Markdown(report.cost_text(costs, h)))
 #   fewer particles).
 # * Identification from raw samples cannot work at this noise level (above); an unbounded a
 #   diverges, so a is bounded to a physical range.
+
+# %% [markdown]
+# ## The classical baselines
+# The paper's Kalman filter is one choice among the trackers a pointing engineer would set
+# against online identification. Its model x''' = a x'' + b generalises the classical ones:
+# `singer` is a = -1/tau, b = 0; `cs` (Zhou's current statistical model) a = -1/tau,
+# b = a_hat/tau with an adaptive noise; `kalman` is a = b = 0 (constant acceleration); `cv`
+# (constant velocity) one order less; `imm` mixes a `cv` and a `kalman` mode; `ghk` is the
+# alpha-beta-gamma fixed-gain tracker. Each runs at its configured setting and, as `*_tuned`,
+# at the setting the held-out tuning rule chooses (above). The figure shows each tracker's
+# paired ratio to the paper's PF (above 1: the PF is better).
+
+# %%
+from aptrack import baselines, plots_baselines
+
+per_run = baselines.per_run_from_npz(store.load_npz("data/indicators_runs.npz"))
+fig = plots_baselines.forest(
+    baselines.ratios_against(per_run, cfg), level=cfg["metrics"]["ci_level"]
+)
+display(Image(data=plots.png_bytes(fig, dpi=cfg["figures"]["dpi"])))
+indicator_rows = baselines.indicator_rows(per_run, cfg)
+display(
+    report.table(
+        indicator_rows,
+        list(indicator_rows[0]),
+        caption=f"Tab. 1's indicators of every tracker ({AXIS} error, mean [95% CI] over "
+        f"{RUNS} paired runs)",
+    )
+)
+
+# %% [markdown]
+# **Which baseline did the paper run?** A hypothesis test, not a tuning: every configured
+# baseline (and every point of the baselines' parameter sweep, where it has been run) is ranked
+# by its distance to the paper's printed Kalman row, d = sqrt(mean_i ln(x_i / p_i)^2) over the
+# four indicators (a factor of 2 off on every indicator gives d = 0.69). Nothing chosen here
+# sets any tracker.
+
+# %%
+search = baselines.paper_row_table(per_run, cfg, baselines.saved_sweep("data/baselines/sweep.csv"))
+display(
+    report.table(
+        search[:10],
+        list(search[0]),
+        caption="The ten settings closest to the paper's Kalman row (mean, and x the paper's "
+        "value)",
+    )
+)
+
+# %% [markdown]
+# **Is IMM too heavy for real time?** filterpy's own filters, timed here on one series, are the
+# yardstick for the batched trackers' costs in the cost table above.
+
+# %%
+fp = baselines.filterpy_step_costs(h)
+display(
+    report.table(
+        [
+            {"filterpy filter": k, "us per step": f"{1e6 * v:.1f}",
+             "real-time factor": f"{v / h:.4f}"}
+            for k, v in fp.items()
+        ],
+        ["filterpy filter", "us per step", "real-time factor"],
+        caption=f"filterpy 2.0's filters, one series, predict + update per step at h = {h:g} s",
+    )
+)
 
 # %% [markdown]
 # ## Provenance

@@ -44,7 +44,9 @@ def tiny_config(base: dict) -> dict:
     cfg["monte_carlo"]["runs"] = 2
     cfg["trackers"]["n_particles"] = 100
     cfg["tuning"]["runs"] = 2
-    cfg["tuning"]["process_noise_grid"] = [1e-6, 1e-4, 1e-2]
+    # Two candidates per tuned option: the rule runs, in seconds.
+    cfg["tuning"]["grids"] = {v: {k: g[:2] for k, g in grid.items()}
+                              for v, grid in cfg["tuning"]["grids"].items()}
     cfg["sweeps"]["runs"] = 2
     cfg["sweeps"]["points"] = {
         "default": [{}],

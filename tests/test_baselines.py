@@ -359,3 +359,87 @@ def test_bad_imm_settings_fail_in_one_line(params, match):
 
 def test_imm_family_is_the_kalman_family():
     assert set(imm.FAMILY) == {"cv", "kalman", "singer", "cs"}
+
+
+# ---- the tuning rule, generalised to each baseline's free parameters ----
+
+
+def tiny_data(cfg):
+    from aptrack import measure, scenario
+
+    return measure.measurements(scenario.build(cfg["scenario"]), cfg, held_out=True)
+
+
+@pytest.fixture
+def tiny(default_config):
+    from conftest import tiny_config
+
+    return tiny_config(default_config)
+
+
+def test_tuning_scores_every_grid_point_and_chooses_the_smallest_rmse(tiny):
+    from aptrack import experiment
+
+    data = tiny_data(tiny)
+    grid = {"tau": [1.0, 30.0], "a_max": [0.005, 0.05, 0.5]}
+    rows = experiment.tune_grid(data, tiny, "cs_tuned", grid)
+    points = {r["point"]: r for r in rows}
+    assert len(points) == 6 and len(rows) == 12
+    # Each score is the held-out RMSE of that setting, recomputed here independently.
+    method, params = experiment.variant_spec(tiny, "cs_tuned")
+    for p in (0, 5):
+        setting = {r["option"]: r["value"] for r in rows if r["point"] == p}
+        assert experiment.held_out_rmse(data, tiny, method, {**params, **setting}) == pytest.approx(
+            points[p]["rmse_mrad"], rel=1e-12
+        )
+    best = min(points.values(), key=lambda r: r["rmse_mrad"])
+    assert {r["point"] for r in rows if r["chosen"] == 1} == {best["point"]}
+
+
+def test_tuned_values_reach_the_variant(tiny, tmp_path):
+    from aptrack import experiment, store
+
+    data = tiny_data(tiny)
+    rows = experiment.tune(tiny, data)
+    assert {r["variant"] for r in rows} == set(tiny["tuning"]["grids"])
+    path = tmp_path / "tuning.csv"
+    store.save_csv(path, rows)
+    chosen = experiment.tuned_values(str(path), "cs_tuned")
+    assert set(chosen) == {"tau", "a_max"}
+    _, res = experiment.run_variant(tiny, "cs_tuned", data["z"], str(path))
+    method, params = experiment.variant_spec(tiny, "cs_tuned")
+    direct = trackers.track(
+        data["z"], tiny["scenario"]["h"], method, seed=experiment.tracker_seed(tiny),
+        **{**params, **chosen},
+    )
+    np.testing.assert_array_equal(res.predicted, direct.predicted)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "key"),
+    [
+        (lambda c: c["tuning"]["grids"].pop("cs_tuned"), "variants.cs_tuned"),
+        (lambda c: c["tuning"]["grids"]["cs_tuned"].pop("tau"), "tuning.grids.cs_tuned.tau"),
+        (lambda c: c["tuning"]["grids"]["cv_tuned"].update(tau=[1.0]), "tuning.grids.cv_tuned.tau"),
+        (lambda c: c["tuning"]["grids"].update(nope={"tau": [1.0]}), "tuning.grids.nope"),
+        (lambda c: c["trackers"].update(tau="tuned"), "trackers.tau"),
+    ],
+)
+def test_a_tuning_section_out_of_step_with_the_variants_is_refused(default_config, mutate, key):
+    import copy
+
+    from aptrack import config
+
+    cfg = copy.deepcopy(default_config)
+    mutate(cfg)
+    with pytest.raises(config.ConfigError, match=f"^config error: {key.replace('.', '[.]')}"):
+        config.validate(cfg)
+
+
+def test_every_tuned_variant_has_a_grid_of_its_tuned_options(default_config):
+    grids = default_config["tuning"]["grids"]
+    for name, spec in default_config["variants"].items():
+        tuned = {k for k, v in spec.items() if v == "tuned"}
+        assert tuned == set(grids.get(name, {})), name
+        for key in tuned:
+            assert trackers.options()[key].tunable, key

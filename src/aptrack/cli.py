@@ -271,7 +271,7 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "schema": (_cmd_schema, "write config/trackers.schema.yaml from the tracker registry"),
     "scenario": (_cmd_scenario, "sample the paper's maneuver (Sec. 3) to CSV"),
     "measure": (_cmd_measure, "add each Monte Carlo run's sensor noise to the true angles"),
-    "tune": (_cmd_tune, "choose the tuned baseline's process noise on held-out runs"),
+    "tune": (_cmd_tune, "choose the tuned baselines' settings on held-out runs"),
     "track": (_cmd_track, "run one tracker variant on every Monte Carlo run"),
     "metrics": (_cmd_metrics, "Tab. 1's indicators of every run, their CIs and paired ratios"),
     "sweep-track": (_cmd_sweep_track, "one tracker at one sensitivity point or fault scenario"),
@@ -303,7 +303,7 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--variant", {**_REQ, "help": "a key of the config's variants"}),
         ("--measurements", {**_REQ, "help": "measurements .npz"}),
         ("--out", {**_REQ, "help": "track .npz to write"}),
-        ("--tuning", {"help": "the tuning stage's CSV (for process_noise: tuned)"}),
+        ("--tuning", {"help": "the tuning stage's CSV (for an option set to tuned)"}),
     ],
     "metrics": [
         ("--measurements", {**_REQ, "help": "measurements .npz"}),

@@ -159,10 +159,7 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
         _check_bounds(cfg, where, params)
     for name, spec in cfg["variants"].items():
         _check_declared(f"variants.{name}", spec)
-    if cfg["tuning"]["variant"] not in cfg["variants"]:
-        raise ConfigError("tuning.variant", f"{cfg['tuning']['variant']!r} is not a variant")
-    if cfg["trackers"]["process_noise"] == "tuned":
-        raise ConfigError("trackers.process_noise", "'tuned' is for a variant, not the default")
+    _check_tuning(cfg)
     for name in ("rls_pf", "kalman"):
         if name not in cfg["variants"]:
             raise ConfigError("variants", f"Tab. 1 needs a variant named {name!r}")
@@ -176,6 +173,26 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
         _check_faults(cfg)
     if round(steps) > 10**8:
         raise ConfigError("scenario.h", f"duration_s / h = {steps:g} samples is beyond 1e8")
+
+
+def _check_tuning(cfg: Mapping[str, Any]) -> None:
+    """Every variant's ``tuned`` options have a grid in ``tuning.grids``, and nothing else."""
+    for key, value in cfg["trackers"].items():
+        if value == "tuned":
+            raise ConfigError(f"trackers.{key}", "'tuned' is for a variant, not the default")
+    grids = cfg["tuning"]["grids"]
+    for name, spec in cfg["variants"].items():
+        tuned = sorted(k for k, v in spec.items() if v == "tuned")
+        if tuned and name not in grids:
+            raise ConfigError(f"variants.{name}", f"{tuned[0]!r} is tuned: tuning.grids needs it")
+    for name, grid in grids.items():
+        if name not in cfg["variants"]:
+            raise ConfigError(f"tuning.grids.{name}", f"{name!r} is not a variant")
+        spec = cfg["variants"][name]
+        tuned = {k for k, v in spec.items() if v == "tuned"}
+        for key in sorted(set(grid) ^ tuned):
+            problem = "is not a tuned option of" if key in grid else "is tuned but has no grid in"
+            raise ConfigError(f"tuning.grids.{name}.{key}", f"{problem} variant {name!r}")
 
 
 def _check_bounds(cfg: Mapping[str, Any], where: str, params: Mapping[str, Any]) -> None:
@@ -255,9 +272,9 @@ def _check_faults(cfg: Mapping[str, Any]) -> None:
         if "method" not in spec:
             raise ConfigError(where, f"{name!r} is not a defined variant, so it needs a method")
         _check_declared(where, spec)
-        if spec.get("process_noise") == "tuned":
+        for key in sorted(k for k, v in spec.items() if v == "tuned"):
             raise ConfigError(
-                f"{where}.process_noise", "'tuned' is not available under the fault scenarios"
+                f"{where}.{key}", "'tuned' is not available under the fault scenarios"
             )
         _check_bounds(cfg, where, spec)
     for i, pair in enumerate(cfg["faults"]["ratios"]):

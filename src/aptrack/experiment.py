@@ -5,9 +5,11 @@ A *variant* is a named tracker setting of the config (``variants``, and the faul
 section. Each method takes the shared options and those it declares, so the section's other keys
 do not reach it; an override it does not declare is refused when the config is validated.
 
-The tuned-fair baseline (``process_noise: tuned``) gets the q chosen by a stated, tracker-blind
-rule on held-out runs (:func:`tune_process_noise`). Every tracker runs on the same noise
-realisations (paired runs), with the config's tracker seed.
+A tuned-fair baseline (a variant with options set to ``tuned``: ``kalman_tuned``'s q, a
+``cv_tuned``'s acceleration PSD, a ``cs_tuned``'s tau and a_max, ...) gets the values chosen by one
+stated, tracker-blind rule on held-out runs (:func:`tune_grid`): every combination of its
+``tuning.grids`` candidates is scored by its mean held-out RMSE, the smallest wins. Every tracker
+runs on the same noise realisations (paired runs), with the config's tracker seed.
 
 :func:`evaluate` is the one evaluation path the pipeline's Tab. 1, sweep and fault stages share:
 truth and predictions to tracking errors (:func:`aptrack.evaluate.tracking_errors`), to Tab. 1's
@@ -16,6 +18,7 @@ indicators of every run on every axis, and after a measurement gap to the re-acq
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping
 from typing import Any
 
@@ -44,11 +47,29 @@ def variant_spec(cfg: Mapping[str, Any], variant: str) -> tuple[str, dict[str, A
     return method, {**trackers.entry(method).select(cfg["trackers"]), **spec}
 
 
-def tuned_process_noise(path: str) -> float:
-    """The q chosen by the tuning stage (``data/tuning.csv``)."""
-    return next(float(r["process_noise"]) for r in read_csv(path) if r["chosen"] == "1")
+def tuned_options(spec: Mapping[str, Any]) -> list[str]:
+    """The options a variant leaves to the tuning rule (set to ``"tuned"``), sorted."""
+    return sorted(k for k, v in spec.items() if v == "tuned")
 
 
+def tuned_values(path: str, variant: str) -> dict[str, float]:
+    """The values the tuning stage chose for ``variant`` (``data/tuning.csv``).
+
+    Raises
+    ------
+    ConfigError
+        If the file holds no chosen point for the variant.
+    """
+    chosen = {
+        r["option"]: float(r["value"])
+        for r in read_csv(path)
+        if r["variant"] == variant and r["chosen"] == "1"
+    }
+    if not chosen:
+        raise config_mod.ConfigError(
+            f"variants.{variant}", f"the tuning file {path} holds no chosen setting for it"
+        )
+    return chosen
 def tracker_seed(cfg: Mapping[str, Any]) -> np.random.SeedSequence:
     """The root of every tracker's random streams (paired runs: the same for all)."""
     return measure.streams(int(cfg["seed"]))[1]
@@ -62,46 +83,70 @@ def run_variant(
     ``tuning`` is the tuning stage's CSV, needed by a variant whose process noise is "tuned".
     """
     method, params = variant_spec(cfg, variant)
-    if params.get("process_noise") == "tuned":
+    tuned = tuned_options(params)
+    if tuned:
         if not tuning:
             raise config_mod.ConfigError(
-                f"variants.{variant}.process_noise", "'tuned' needs the tuning stage's file"
+                f"variants.{variant}.{tuned[0]}", "'tuned' needs the tuning stage's file"
             )
-        params["process_noise"] = tuned_process_noise(tuning)
+        params.update(tuned_values(tuning, variant))
     h = float(cfg["scenario"]["h"])
     return method, trackers.track(z, h, method, seed=tracker_seed(cfg), **params)
 
 
-def tune_process_noise(
+def held_out_rmse(
     data: Mapping[str, np.ndarray], cfg: Mapping[str, Any], method: str, params: dict
-) -> list[dict[str, Any]]:
-    """The tracker-blind tuning rule of ``kalman_tuned``: RMSE of each grid q on held-out runs.
-
-    Every q of ``tuning.process_noise_grid`` runs ``method`` on the held-out measurements
-    (``data``: ``t``, ``truth``, ``z``); the rows give the mean ``metrics.tab1_axis`` RMSE over
-    runs (mrad) and mark the q with the smallest as ``chosen``. No Tab. 1 run and no other
-    tracker enters the choice.
-    """
+) -> float:
+    """Mean ``metrics.tab1_axis`` RMSE over the held-out runs ``data`` (mrad) of one setting."""
     axis = cfg["metrics"]["tab1_axis"]
-    rows = []
-    for q in cfg["tuning"]["process_noise_grid"]:
-        res = trackers.track(
-            data["z"], float(cfg["scenario"]["h"]), method, **{**params, "process_noise": q}
-        )
-        err = evaluate_mod.tracking_errors(data["truth"], res.predicted)
-        ind = evaluate_mod.run_indicators({axis: err[axis]}, data["t"], cfg)[axis]
-        rows.append({"process_noise": float(q), "rmse_mrad": float(np.mean(ind["rmse"]) * 1e3)})
-    best = min(range(len(rows)), key=lambda i: rows[i]["rmse_mrad"])
-    for i, row in enumerate(rows):
-        row["chosen"] = int(i == best)
-    return rows
+    res = trackers.track(data["z"], float(cfg["scenario"]["h"]), method, **params)
+    err = evaluate_mod.tracking_errors(data["truth"], res.predicted)
+    ind = evaluate_mod.run_indicators({axis: err[axis]}, data["t"], cfg)[axis]
+    return float(np.mean(ind["rmse"]) * 1e3)
+
+
+def tune_grid(
+    data: Mapping[str, np.ndarray],
+    cfg: Mapping[str, Any],
+    variant: str,
+    grid: Mapping[str, list],
+) -> list[dict[str, Any]]:
+    """The tracker-blind tuning rule, for one variant: score every point of its grid.
+
+    Every combination of the candidates in ``grid`` (option -> values; the variant's
+    ``tuned`` options) runs the variant's tracker on the held-out measurements (``data``:
+    ``t``, ``truth``, ``z``); its score is the mean ``metrics.tab1_axis`` RMSE over the runs
+    (mrad), and the smallest wins (the first in grid order on a tie). No Tab. 1 run and no
+    other tracker enters the choice. Rows, long form: one per point and option, ``variant``,
+    ``point``, ``option``, ``value``, ``rmse_mrad``, ``chosen`` (1 on the winning point).
+    """
+    method, params = variant_spec(cfg, variant)
+    names = sorted(grid)
+    points = [dict(zip(names, combo, strict=True)) for combo in
+              itertools.product(*(grid[n] for n in names))]
+    scores = [held_out_rmse(data, cfg, method, {**params, **p}) for p in points]
+    best = min(range(len(points)), key=lambda i: scores[i])
+    return [
+        {
+            "variant": variant,
+            "point": i,
+            "option": name,
+            "value": float(p[name]),
+            "rmse_mrad": scores[i],
+            "chosen": int(i == best),
+        }
+        for i, p in enumerate(points)
+        for name in names
+    ]
 
 
 def tune(cfg: Mapping[str, Any], data: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
-    """The tuning stage: the tuned variant's grid scored on held-out measurements ``data``."""
-    method, params = variant_spec(cfg, cfg["tuning"]["variant"])
-    params = {k: v for k, v in params.items() if v != "tuned"}
-    return tune_process_noise(data, cfg, method, params)
+    """The tuning stage: every tuned variant's grid (``tuning.grids``) on held-out ``data``."""
+    return [
+        row
+        for variant, grid in cfg["tuning"]["grids"].items()
+        for row in tune_grid(data, cfg, variant, grid)
+    ]
 
 
 def evaluate(

@@ -65,8 +65,8 @@ def cost_table(
     rows = []
     for variant in variants:
         method, params = tracker_params(cfg, variant)
-        if params.get("process_noise") == "tuned":
-            params["process_noise"] = cfg["trackers"]["process_noise"]
+        # A tuned option is timed at its default: the cost does not depend on the value.
+        params.update({k: trackers.DEFAULTS[k] for k, v in params.items() if v == "tuned"})
         # A PF of many particles is timed on fewer steps and runs: about 2e7 particle-steps
         # (0.2 s) at most, whatever the config's N.
         n = int(params["n_particles"]) if method == "rls_pf" else 1

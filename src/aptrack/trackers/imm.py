@@ -137,6 +137,11 @@ class IMMFilter(Filter):
         self.M, self.mu0 = check_modes(opts)
         self.models = [mode_model(h, *mode_options(opts, spec)) for spec in opts["modes"]]
         self.n_modes = len(self.models)
+        self._stacked = None
+        if all(md.drive is None for md in self.models):
+            self._stacked = tuple(
+                np.stack([getattr(md, k) for md in self.models]) for k in ("F", "u", "Q")
+            )
         self.R = float(opts["meas_std"]) ** 2
         S, M, n = runs, self.n_modes, 3
         self.m = np.full((S, M, n), np.nan)
@@ -173,10 +178,17 @@ class IMMFilter(Filter):
         d = m[:, :, None, :] - m0[:, None, :, :]
         spread = P[:, :, None] + d[..., :, None] * d[..., None, :]
         P0 = (omega[..., None, None] * spread).sum(axis=1)
-        m_new = np.empty_like(m)
-        P_new = np.empty_like(P)
-        for j, model in enumerate(self.models):
-            m_new[:, j], P_new[:, j] = predict_moments(model, m0[:, j], P0[:, j])
+        if self._stacked is not None:
+            # Every mode fixed: all modes' predictions at once, F of shape (M, n, n).
+            F, u, Q = self._stacked
+            m_new = (F * m0[..., None, :]).sum(axis=-1) + u
+            FP = (F[:, :, :, None] * P0[:, :, None, :, :]).sum(axis=-2)
+            P_new = (FP[..., :, None, :] * F[:, None, :, :]).sum(axis=-1) + Q
+        else:
+            m_new = np.empty_like(m)
+            P_new = np.empty_like(P)
+            for j, model in enumerate(self.models):
+                m_new[:, j], P_new[:, j] = predict_moments(model, m0[:, j], P0[:, j])
         live = self.live
         if live.all():
             self.m, self.P, self.cbar = m_new, P_new, cbar
