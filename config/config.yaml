@@ -66,7 +66,7 @@ tuning:  # the tuned-fair baselines: one stated, tracker-blind rule, applied on 
     singer_tuned: {process_noise: [1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2], tau: [1.0, 3.0, 10.0, 30.0, 100.0]}  # jerk PSD (rad^2/s^5) and time constant (s): tau from a second (a turn's onset) to beyond the whole 120 s path (Singer tends to the kalman's constant acceleration)
     cs_tuned: {tau: [1.0, 3.0, 10.0, 30.0, 100.0], a_max: [0.002, 0.005, 0.01, 0.02, 0.05, 0.1]}  # time constant (s) and acceleration bound (rad/s^2): a_max from a tenth of the path's largest acceleration (17 mrad/s^2) to six times it
     ghk_tuned: {ghk_theta: [0.8, 0.85, 0.88, 0.91, 0.93, 0.95, 0.97]}  # critical-damping theta: memories from about 5 to 33 frames
-    imm_tuned: {cv_process_noise: [1.0e-10, 1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5], process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3]}  # the two modes' noise, a decade apart: a quiet cv mode (rad^2/s^3) and a maneuvering kalman mode (rad^2/s^5)
+    imm_tuned: {cv_process_noise: [1.0e-10, 1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4], process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3]}  # the two modes' noise, a decade apart: a quiet cv mode (rad^2/s^3) and a maneuvering kalman mode (rad^2/s^5)
 
 monte_carlo:
   runs: 100  # independent measurement-noise realisations per tracker, every tracker on the same ones (paired): a 95% CI of about +-0.2 standard deviations
