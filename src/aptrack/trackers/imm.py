@@ -173,7 +173,8 @@ class IMMFilter(Filter):
         with np.errstate(invalid="ignore", divide="ignore"):
             omega = self.M[None] * mu[:, :, None] / cbar[:, None, :]
         # A mode no run can enter (cbar_j = 0) keeps its own moments.
-        omega = np.where(cbar[:, None, :] > 0, omega, np.eye(self.n_modes))
+        if not (cbar > 0).all():
+            omega = np.where(cbar[:, None, :] > 0, omega, np.eye(self.n_modes))
         m0 = (omega[..., None] * m[:, :, None, :]).sum(axis=1)
         d = m[:, :, None, :] - m0[:, None, :, :]
         spread = P[:, :, None] + d[..., :, None] * d[..., None, :]
@@ -215,10 +216,13 @@ class IMMFilter(Filter):
             # outlier of 1e200 rad, say) is impossible under every mode: it is treated as
             # missing (taken in, it would overflow the mixing's spread of the modes' means).
             seen = seen & np.isfinite(top[:, 0])
-            self.m = np.where(seen[:, None, None], m, self.m)
-            self.P = np.where(seen[:, None, None, None], P, self.P)
-            mu = np.where(seen[:, None], post, mu)
-        self.mu = np.where(self.live[:, None], mu, self.mu)
+            if seen.all():
+                self.m, self.P, mu = m, P, post
+            else:
+                self.m = np.where(seen[:, None, None], m, self.m)
+                self.P = np.where(seen[:, None, None, None], P, self.P)
+                mu = np.where(seen[:, None], post, mu)
+        self.mu = mu if self.live.all() else np.where(self.live[:, None], mu, self.mu)
         self.weights = self.mu
 
     def _mean(self) -> NDArray[np.float64]:
