@@ -24,7 +24,17 @@
 import numpy as np
 from IPython.display import Image, Markdown, display
 
-from aptrack import config, evaluate, plots, report, scenario, speed, store
+from aptrack import (
+    baselines,
+    config,
+    evaluate,
+    plots,
+    plots_baselines,
+    report,
+    scenario,
+    speed,
+    store,
+)
 
 CONFIG_PATH = report.config_path()
 cfg = config.load(CONFIG_PATH)
@@ -296,7 +306,8 @@ display(Markdown(report.eiv_text(eiv)))
 # %% [markdown]
 # ## Cost per step
 # Measured while this report was built, on this machine (`aptrack.speed`; `make bench` gives the
-# fuller picture against filterpy's Kalman filter). The real-time factor is the processing time
+# fuller picture against filterpy's Kalman filter), with filterpy's own filters beside them: the
+# paper dismisses IMM as too heavy for real time. The real-time factor is the processing time
 # per second of data on one series at the config's sampling period: a tracker keeps up with
 # its sensor when it is below 1. Batched is the Monte Carlo path (several runs at once).
 
@@ -313,6 +324,20 @@ display(
     )
 )
 display(Markdown(report.cost_text(costs, h)))
+# The yardstick, measured in the same run: filterpy's own filters (is IMM too heavy?).
+fp = baselines.filterpy_step_costs(h)
+display(
+    report.table(
+        [
+            {"filterpy filter": k, "us per step": f"{1e6 * v:.1f}",
+             "real-time factor": f"{v / h:.4f}"}
+            for k, v in fp.items()
+        ],
+        ["filterpy filter", "us per step", "real-time factor"],
+        caption=f"filterpy 2.0's own filters on one series, predict + update per step at "
+        f"h = {h:g} s (KalmanFilter: the kalman's model; IMMEstimator: the imm's two modes)",
+    )
+)
 
 # %% [markdown]
 # ## What was hard
@@ -339,8 +364,6 @@ display(Markdown(report.cost_text(costs, h)))
 # paired ratio to the paper's PF (above 1: the PF is better).
 
 # %%
-from aptrack import baselines, plots_baselines
-
 per_run = baselines.per_run_from_npz(store.load_npz("data/indicators_runs.npz"))
 fig = plots_baselines.forest(
     baselines.ratios_against(per_run, cfg), level=cfg["metrics"]["ci_level"]
@@ -371,24 +394,6 @@ display(
         list(search[0]),
         caption="The ten settings closest to the paper's Kalman row (mean, and x the paper's "
         "value)",
-    )
-)
-
-# %% [markdown]
-# **Is IMM too heavy for real time?** filterpy's own filters, timed here on one series, are the
-# yardstick for the batched trackers' costs in the cost table above.
-
-# %%
-fp = baselines.filterpy_step_costs(h)
-display(
-    report.table(
-        [
-            {"filterpy filter": k, "us per step": f"{1e6 * v:.1f}",
-             "real-time factor": f"{v / h:.4f}"}
-            for k, v in fp.items()
-        ],
-        ["filterpy filter", "us per step", "real-time factor"],
-        caption=f"filterpy 2.0's filters, one series, predict + update per step at h = {h:g} s",
     )
 )
 
