@@ -27,7 +27,7 @@ measurement:
 
 trackers:  # shared by every tracker unless a variant overrides it; SI units (rad, s)
   meas_std: 2.0e-4  # measurement noise std the trackers assume, rad: the sensor's own (measurement.meas_std_mrad), a tracker that knows its sensor
-  process_noise: 1.0e-4  # PSD q of the jerk noise n(t), rad^2/s^5, for every tracker: the acceleration of a white-jerk model wanders by sqrt(q t), 10 mrad/s^2 in 1 s, the order of the path's largest angular acceleration (17 mrad/s^2 when the last segment starts)
+  process_noise: 1.0e-4  # PSD q of the jerk noise n(t), rad^2/s^5, for every third-order tracker (rls_pf, kalman, rls_kf, singer, the imm's kalman mode; cv and cs have their own noise below): the acceleration of a white-jerk model wanders by sqrt(q t), 10 mrad/s^2 in 1 s, the order of the path's largest angular acceleration (17 mrad/s^2 when the last segment starts)
   process_noise_model: held  # n(t) held over each step, entering like b (DESIGN.md; rank one, as the paper's eq. 3 discretises); exact = the full-rank white-noise integral (Kalman filters only)
   prior_std: [2.0e-4, 0.05, 0.01]  # initial state std about (first measurement, 0, 0): angle as the sensor, rate 50 mrad/s and acceleration 10 mrad/s^2 (2.5x and 0.6x the path's largest), the hand-over from acquisition
   n_particles: 1000  # particles of the PF: the usual order for a 3-state bootstrap filter; the count sweep shows what fewer or more do
@@ -53,11 +53,24 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   innovation_gate: 10.0  # every tracker's validation gate, in predictive std (sqrt(prediction variance + meas_std^2)): a measurement farther than that is not used and the filter coasts, so that a gross outlier cannot enter the state; 10 std never rejects Gaussian noise (p ~ 1e-23) yet rejects a false centroid of a few FOVs; null = use everything, as the paper
   reacquire_after: 5  # that many gated measurements in a row (0.1 s) mean the filter, not the sensor, is wrong (a lost track, a maneuver it cannot follow): it is re-initialised on them by two-point initiation; five outliers in a row at a 1% outlier rate would take 1e10 frames; null = never
   rescue_ess: 0.02  # an update leaving the PF's effective sample size below this fraction of N means the measurement lies in the cloud's tail (after a gap, a fast maneuver, a wrong identified model) and the particle approximation has collapsed: the update is redone as the Gaussian (Kalman) update of the predicted cloud's mean and covariance, and the cloud redrawn from it; null = never (the plain bootstrap PF)
+  cv_process_noise: 1.0e-5  # PSD of the white acceleration of the constant-velocity model (cv, the imm's cv mode), rad^2/s^3: the velocity change over a frame, sqrt(q h) = 0.45 mrad/s, of the order of the path's largest angular acceleration times h (17 mrad/s^2 x 0.02 s = 0.34 mrad/s), Bar-Shalom's rule for a nearly-constant-velocity filter; cv_tuned takes the tuning rule's
+  tau: 10.0  # maneuver time constant of the Singer and current-statistical models (a = -1/tau), s: the path's angular acceleration turns with the heading, by 1 rad in 9.5 s on the 6 deg/s circles; Singer's stationary acceleration std is then sqrt(q tau / 2) = 22 mrad/s^2, the order of the path's largest (17)
+  a_max: 0.05  # largest angular acceleration the current statistical model expects, rad/s^2: three times the path's largest (17 mrad/s^2), Zhou's bound on the maneuver, set above what occurs
+  ghk_gains: null  # [g, h, k] of the alpha-beta-gamma tracker in filterpy's convention (x += g y, dx += h y / dt, ddx += 2 k y / dt^2); null = the critically damped gains of ghk_theta
+  ghk_theta: 0.91  # critical-damping parameter of the ghk gains (g = 1 - theta^3, h = 1.5 (1 - theta^2)(1 - theta), k = 0.5 (1 - theta)^3): 0.91 gives g = 0.246, the position gain of the default kalman's steady state, i.e. the same bandwidth from the classical one-parameter family
+  modes: [{method: cv}, {method: kalman}]  # the imm's modes: a quiet constant-velocity mode (cv_process_noise) and the constant-acceleration kalman (process_noise) for the turns and the acceleration, the textbook pair for a target that alternates between cruising and maneuvering (Bar-Shalom, Li & Kirubarajan, Sec. 11.7); each mode takes this section's options unless its spec overrides them
+  mode_transition: [[0.99, 0.01], [0.01, 0.99]]  # the imm's per-frame mode transition matrix, row-stochastic (M[i][j] = P(i -> j)): a mean sojourn of 100 frames (2 s), shorter than every segment (5-30 s) so a switch is followed within a segment
+  mode_prior: [0.5, 0.5]  # the imm's mode probabilities at the hand-over: no preference
 
-tuning:  # the tuned-fair baseline: a stated, tracker-blind rule, applied on runs never used for Tab. 1
-  runs: 20  # held-out noise realisations (their own seed stream) the grid is scored on
-  variant: kalman  # the tracker tuned: the paper's Kalman baseline, model unchanged
-  process_noise_grid: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1]  # q candidates, rad^2/s^5, a decade apart; the smallest mean radial RMSE wins
+tuning:  # the tuned-fair baselines: one stated, tracker-blind rule, applied on runs never used for Tab. 1: every combination of a variant's candidates below runs on the held-out runs, the smallest mean RMSE on metrics.tab1_axis wins (no other tracker enters)
+  runs: 20  # held-out noise realisations (their own seed stream) the grids are scored on
+  grids:  # per tuned variant, the candidates of each option it sets to `tuned`, in the option's unit; each grid spans the plausible range, decades for noise intensities
+    kalman_tuned: {process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1]}  # the paper's baseline, model unchanged: q, rad^2/s^5, a decade apart
+    cv_tuned: {cv_process_noise: [1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2]}  # acceleration PSD, rad^2/s^3, a decade apart around the rule of thumb (1e-5)
+    singer_tuned: {process_noise: [1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2], tau: [1.0, 3.0, 10.0, 30.0, 100.0]}  # jerk PSD (rad^2/s^5) and time constant (s): tau from a second (a turn's onset) to beyond the whole 120 s path (Singer tends to the kalman's constant acceleration)
+    cs_tuned: {tau: [1.0, 3.0, 10.0, 30.0, 100.0], a_max: [0.002, 0.005, 0.01, 0.02, 0.05, 0.1]}  # time constant (s) and acceleration bound (rad/s^2): a_max from a tenth of the path's largest acceleration (17 mrad/s^2) to six times it
+    ghk_tuned: {ghk_theta: [0.8, 0.85, 0.88, 0.91, 0.93, 0.95, 0.97]}  # critical-damping theta: memories from about 5 to 33 frames
+    imm_tuned: {cv_process_noise: [1.0e-10, 1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4], process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3]}  # the two modes' noise, a decade apart: a quiet cv mode (rad^2/s^3) and a maneuvering kalman mode (rad^2/s^5)
 
 monte_carlo:
   runs: 100  # independent measurement-noise realisations per tracker, every tracker on the same ones (paired): a 95% CI of about +-0.2 standard deviations
@@ -69,10 +82,20 @@ variants:  # the trackers the pipeline runs: a method and overrides of the track
   rls_pf_fixed: {method: rls_pf, fixed_params: [0.0, 0.0]}  # the paper's PF with identification off: what the identification adds
   kalman_tuned: {method: kalman, process_noise: tuned}  # the Kalman baseline with q chosen by the tuning rule above: does the advantage survive a tuned baseline?
   rls_pf_plain: {method: rls_pf, innovation_gate: null, reacquire_after: null, rescue_ess: null, identify_fill: skip}  # the paper's PF as the previous release ran it (no innovation gate, re-initiation or collapse rescue; rows with a missing sample skipped): what the robustness steps change
+  cv: {method: cv}  # constant-velocity Kalman filter at the rule-of-thumb q (trackers.cv_process_noise): the usual weaker baseline, a candidate for the paper's Kalman row
+  cv_tuned: {method: cv, cv_process_noise: tuned}  # the same with its q chosen by the tuning rule
+  singer: {method: singer}  # Singer's model (eq. 2 with a = -1/tau, b = 0): the fixed choice of the a that rls_pf identifies
+  singer_tuned: {method: singer, process_noise: tuned, tau: tuned}  # Singer with q and tau chosen by the tuning rule: the best fixed (a, 0)
+  cs: {method: cs}  # the current statistical model (a = -1/tau, b = a_hat/tau, adaptive noise): the heuristic choice of both a and b
+  cs_tuned: {method: cs, tau: tuned, a_max: tuned}  # the same with tau and a_max chosen by the tuning rule
+  imm: {method: imm}  # interacting multiple models, cv + kalman (trackers.modes): the maneuver filter the paper dismisses as too heavy
+  imm_tuned: {method: imm, cv_process_noise: tuned, process_noise: tuned}  # the imm with both modes' noise chosen by the tuning rule
+  ghk: {method: ghk}  # alpha-beta-gamma with critically damped gains at the kalman's bandwidth: the fixed-gain tracker the paper names
+  ghk_tuned: {method: ghk, ghk_theta: tuned}  # the same with theta chosen by the tuning rule
 
 loop:  # the closed pointing loop (aptrack.loop): camera, tracker and gimbal servo stepped together, frame by frame, on Tab. 1's runs and noise
   mode: closed  # the loop whose Tab. 1 leads the report and the verdict: the paper's test bed follows a spot with a 3 mrad fine-tracking camera and lost lock "in initial stage of tracking", which only a closed loop can do (its response time and lose-tracking are zero by construction in the open loop); open = the estimator alone, reported beside it
-  variants: [rls_pf, kalman, rls_kf, rls_pf_fixed, kalman_tuned, rls_pf_plain, oracle]  # every Tab. 1 variant through the same servo, and the oracle (the true angle and rate as the command): the floor that separates the servo's own lag from what each tracker adds
+  variants: [rls_pf, kalman, rls_kf, rls_pf_fixed, kalman_tuned, rls_pf_plain, cv, cv_tuned, singer, singer_tuned, cs, cs_tuned, imm, imm_tuned, ghk, ghk_tuned, oracle]  # every Tab. 1 variant through the same servo, and the oracle (the true angle and rate as the command): the floor that separates the servo's own lag from what each tracker adds
   bandwidth_hz: 5.0  # closed-loop -3 dB bandwidth of each gimbal axis: a lab turntable of 2015 has a few Hz; a tenth of the 50 Hz frame rate, the usual ceiling for a sampled loop
   damping: 0.7071  # maximally flat (Butterworth) response, the usual servo choice
   time_constant_s: 0.1  # mechanical time constant of motor plus loaded turntable, plant 1/(s (T s + 1)): of order 0.1 s for a direct-drive lab table

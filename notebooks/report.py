@@ -24,7 +24,17 @@
 import numpy as np
 from IPython.display import Image, Markdown, display
 
-from aptrack import config, evaluate, plots, report, scenario, speed, store
+from aptrack import (
+    baselines,
+    config,
+    evaluate,
+    plots,
+    plots_baselines,
+    report,
+    scenario,
+    speed,
+    store,
+)
 
 CONFIG_PATH = report.config_path()
 cfg = config.load(CONFIG_PATH)
@@ -277,15 +287,17 @@ display(
 # The paper does not say how its Kalman filter was tuned. Beside the paper-like `kalman` (the
 # shared default process noise), `kalman_tuned` takes the process noise that gives the smallest
 # mean RMSE over a grid, scored on held-out runs that Tab. 1 never sees (the rule is blind to
-# the PF).
+# the PF); every `*_tuned` baseline gets its free parameters by the same rule.
 
 # %%
 tuning = report.read_csv("data/tuning.csv")
 display(
     report.table(
-        [{**r, "chosen": "yes" if r["chosen"] == "1" else ""} for r in tuning],
-        {"process_noise": "q / (rad^2/s^5)", "rmse_mrad": "mean RMSE / mrad", "chosen": "chosen"},
-        caption=f"Kalman process-noise grid on {cfg['tuning']['runs']} held-out runs ({AXIS} RMSE)",
+        [r for r in tuning if r["chosen"] == "1"],
+        {"variant": "variant", "option": "option", "value": "chosen value",
+         "rmse_mrad": "mean RMSE / mrad"},
+        caption=f"Each tuned variant's chosen setting (tuning.grids; every point in "
+        f"data/tuning.csv) on {cfg['tuning']['runs']} held-out runs ({AXIS} RMSE)",
     )
 )
 display(Markdown(report.tuned_text(ratios, AXIS)))
@@ -357,7 +369,8 @@ display(Markdown(report.eiv_text(eiv)))
 # %% [markdown]
 # ## Cost per step
 # Measured while this report was built, on this machine (`aptrack.speed`; `make bench` gives the
-# fuller picture against filterpy's Kalman filter). The real-time factor is the processing time
+# fuller picture against filterpy's Kalman filter), with filterpy's own filters beside them: the
+# paper dismisses IMM as too heavy for real time. The real-time factor is the processing time
 # per second of data on one series at the config's sampling period: a tracker keeps up with
 # its sensor when it is below 1. Batched is the Monte Carlo path (several runs at once).
 
@@ -374,6 +387,20 @@ display(
     )
 )
 display(Markdown(report.cost_text(costs, h)))
+# The yardstick, measured in the same run: filterpy's own filters (is IMM too heavy?).
+fp = baselines.filterpy_step_costs(h)
+display(
+    report.table(
+        [
+            {"filterpy filter": k, "us per step": f"{1e6 * v:.1f}",
+             "real-time factor": f"{v / h:.4f}"}
+            for k, v in fp.items()
+        ],
+        ["filterpy filter", "us per step", "real-time factor"],
+        caption=f"filterpy 2.0's own filters on one series, predict + update per step at "
+        f"h = {h:g} s (KalmanFilter: the kalman's model; IMMEstimator: the imm's two modes)",
+    )
+)
 
 # %% [markdown]
 # ## What was hard
@@ -387,6 +414,51 @@ display(Markdown(report.cost_text(costs, h)))
 #   fewer particles).
 # * Identification from raw samples cannot work at this noise level (above); an unbounded a
 #   diverges, so a is bounded to a physical range.
+
+# %% [markdown]
+# ## The classical baselines
+# The paper's Kalman filter is one choice among the trackers a pointing engineer would set
+# against online identification. Its model x''' = a x'' + b generalises the classical ones:
+# `singer` is a = -1/tau, b = 0; `cs` (Zhou's current statistical model) a = -1/tau,
+# b = a_hat/tau with an adaptive noise; `kalman` is a = b = 0 (constant acceleration); `cv`
+# (constant velocity) one order less; `imm` mixes a `cv` and a `kalman` mode; `ghk` is the
+# alpha-beta-gamma fixed-gain tracker. Each runs at its configured setting and, as `*_tuned`,
+# at the setting the held-out tuning rule chooses (above). The figure shows each tracker's
+# paired ratio to the paper's PF (above 1: the PF is better).
+
+# %%
+per_run = baselines.per_run_from_npz(store.load_npz("data/indicators_runs.npz"))
+fig = plots_baselines.forest(
+    baselines.ratios_against(per_run, cfg), level=cfg["metrics"]["ci_level"]
+)
+display(Image(data=plots.png_bytes(fig, dpi=cfg["figures"]["dpi"])))
+indicator_rows = baselines.indicator_rows(per_run, cfg)
+display(
+    report.table(
+        indicator_rows,
+        list(indicator_rows[0]),
+        caption=f"Tab. 1's indicators of every tracker ({AXIS} error, mean [95% CI] over "
+        f"{RUNS} paired runs)",
+    )
+)
+
+# %% [markdown]
+# **Which baseline did the paper run?** A hypothesis test, not a tuning: every configured
+# baseline (and every point of the baselines' parameter sweep, where it has been run) is ranked
+# by its distance to the paper's printed Kalman row, d = sqrt(mean_i ln(x_i / p_i)^2) over the
+# four indicators (a factor of 2 off on every indicator gives d = 0.69). Nothing chosen here
+# sets any tracker.
+
+# %%
+search = baselines.paper_row_table(per_run, cfg, baselines.saved_sweep("data/baselines/sweep.csv"))
+display(
+    report.table(
+        search[:10],
+        list(search[0]),
+        caption="The ten settings closest to the paper's Kalman row (mean, and x the paper's "
+        "value)",
+    )
+)
 
 # %% [markdown]
 # ## Provenance

@@ -408,6 +408,14 @@ def _root_seed(seed: Seed) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed)
 
 
+def _takes_meas_std(method: str, make: Callable[..., Any] | None) -> bool:
+    if make is not None:
+        return True  # a stand-in factory (the tests') takes it
+    from . import trackers
+
+    return "meas_std" in trackers.entry(method).all_options()
+
+
 def _default_make(method: str, h: float, **kwargs: Any):
     from . import trackers
 
@@ -560,9 +568,12 @@ def simulate(
     tracker_meas_std = params.pop("tracker_meas_std", None)
     camera_noise = params.pop("camera_noise", None)
     tracker_opts = params
-    tracker_opts["meas_std"] = float(
-        opts["meas_std"] if tracker_meas_std is None else tracker_meas_std
-    )
+    if method == ORACLE or _takes_meas_std(method, _make):
+        # The tracker assumes the camera's noise unless told otherwise (a fixed-gain tracker,
+        # ghk, assumes none).
+        tracker_opts["meas_std"] = float(
+            opts["meas_std"] if tracker_meas_std is None else tracker_meas_std
+        )
     h = float(h)
     L = int(opts["latency_frames"])
     if L < 0 or opts["latency_frames"] != L:

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import kalman, oracle, rls_pf
+from . import cv, ghk, imm, kalman, oracle, rls_pf, singer
 from .base import (
     SHARED,
     Entry,
@@ -54,7 +54,16 @@ from .rls_pf import LIKELIHOODS, _regularise, log_likelihood
 
 #: Every tracker, by method name.
 REGISTRY: dict[str, Entry] = {
-    e.name: e for e in (*rls_pf.ENTRIES, *kalman.ENTRIES, *oracle.ENTRIES)
+    e.name: e
+    for e in (
+        *rls_pf.ENTRIES,
+        *kalman.ENTRIES,
+        *cv.ENTRIES,
+        *singer.ENTRIES,
+        *imm.ENTRIES,
+        *ghk.ENTRIES,
+        *oracle.ENTRIES,
+    )
 }
 METHODS = tuple(REGISTRY)
 #: The methods that filter measurements (every one but the closed loop's oracle).
