@@ -6,7 +6,7 @@ for a smoke run with fewer repeats. Prints a table and writes it to
 data/). Single-core figures: the kernel runs one thread, and nothing else should be running.
 
 (a) ``rls_pf`` per step at N = 1000 on one series, identification included, beside filterpy's
-    ``KalmanFilter`` predict + update on the same data and model (the issue's baseline).
+    ``KalmanFilter`` predict + update on the same data and model (the baseline to beat).
 (b) batched throughput, ns per particle-step, at R = 100 runs x N = 1000, beside the numpy
     reference engine on the same data.
 (c) the same at N = 100, 1 000, 10 000 (T = 2 000) and T = 1 000, 10 000, 100 000 (N = 1 000,
@@ -216,7 +216,7 @@ def main(argv: list[str] | None = None) -> dict:
     }
     for key, xs, ys in (("N", Ns, costN), ("T", Ts, costT)):
         unit = [y / x for x, y in zip(xs, ys, strict=True)]
-        # Per-unit cost relative to the largest size, from 1000 up (the flatness test).
+        # Per-unit cost relative to the largest size, from 1000 up (flat within 20% is the goal).
         results["c"][f"per_unit_rel_{key}"] = [u / unit[-1] for u in unit]
         exponent = np.polyfit(np.log(xs), np.log(ys), 1)[0]
         results["c"][f"loglog_exponent_{key}"] = float(exponent)

@@ -28,7 +28,7 @@ measurement:
 trackers:  # shared by every tracker unless a variant overrides it; SI units (rad, s)
   meas_std: 2.0e-4  # measurement noise std the trackers assume, rad: the sensor's own (measurement.meas_std_mrad), a tracker that knows its sensor
   process_noise: 1.0e-4  # PSD q of the jerk noise n(t), rad^2/s^5, for every tracker: the acceleration of a white-jerk model wanders by sqrt(q t), 10 mrad/s^2 in 1 s, the order of the path's largest angular acceleration (17 mrad/s^2 when the last segment starts)
-  process_noise_model: held  # n(t) held over each step, entering like b (DESIGN.md; rank one, as the paper's eq. 3 discretises); exact = the full-rank white-noise integral (Kalman filters only)
+  process_noise_model: held  # n(t) held over each step, entering like b (rank one, as the paper's eq. 3 discretises); exact = the full-rank white-noise integral (Kalman filters only)
   prior_std: [2.0e-4, 0.05, 0.01]  # initial state std about (first measurement, 0, 0): angle as the sensor, rate 50 mrad/s and acceleration 10 mrad/s^2 (2.5x and 0.6x the path's largest), the hand-over from acquisition
   n_particles: 1000  # particles of the PF: the usual order for a 3-state bootstrap filter; the count sweep shows what fewer or more do
   resampling: systematic  # resampling scheme (systematic, stratified, residual, multinomial): systematic has the lowest variance of the cheap schemes
@@ -45,7 +45,7 @@ trackers:  # shared by every tracker unless a variant overrides it; SI units (ra
   fixed_params: null  # (a, b) with identification switched off; null = identify (the rls_pf_fixed variant sets it)
   kalman_params: [0.0, 0.0]  # (a, b) of the Kalman baseline: the constant-acceleration model, the usual third-order tracking filter
   regularisation: 1.0  # regularised PF (Musso, Oudjane & Le Gland 2001): a Gaussian-kernel jitter after each resampling at this multiple of the optimal bandwidth; without it a process noise this small lets the resampled copies collapse and the PF diverge in the initial transient (0 = the plain bootstrap PF)
-  likelihood: gaussian  # the PF's measurement likelihood: gaussian = the sensor model; student_t = a robust Student-t of the same scale (meas_std), for outliers and heavy-tailed noise (issue 6's fault scenarios show what it buys)
+  likelihood: gaussian  # the PF's measurement likelihood: gaussian = the sensor model; student_t = a robust Student-t of the same scale (meas_std), for outliers and heavy-tailed noise (the fault scenarios show what it buys)
   identify_gate: 10.0  # validation gate of the identification's feed, in predictive std (sqrt(prediction variance + meas_std^2)): a measurement farther than that from the prediction is not fed to eq. (5)-(6); 10 std never rejects Gaussian noise (p ~ 1e-23; 0 of 1.2 million samples rejected on the default scenario) but keeps one gross outlier (1e200 rad, say) from throwing (a, b) off for good; a filter made overconfident by a wrong model would gate its own identification (the positive-control tests switch it off); null = feed everything, as the paper
   likelihood_df: 3.0  # degrees of freedom of the student_t likelihood: 3, the heaviest tails with a finite variance
   pf_process_noise: null  # the PF's own process noise PSD, rad^2/s^5; null = process_noise, the same model as the Kalman filter
@@ -82,7 +82,7 @@ metrics:  # Tab. 1's indicators, which the paper names but does not define (defi
     - [kalman_tuned, rls_pf]  # the comparison against the tuned-fair baseline
 
 sweeps:  # sensitivity of the verdict to the choices most likely to change it; each point reruns rls_pf and kalman on the first runs of Tab. 1's noise (paired)
-  runs: 30  # Monte Carlo runs per sweep point (the issue's minimum), the same realisations at every point
+  runs: 30  # Monte Carlo runs per sweep point, the same realisations at every point
   variants: [rls_pf, kalman]  # the trackers compared at every point: the paper's comparison
   points:  # each sweep a list of points, each point overrides of dotted config keys
     default:  # the default config on the sweeps' runs: the common reference point
@@ -111,7 +111,7 @@ sweeps:  # sensitivity of the verdict to the choices most likely to change it; e
       - {trackers.n_particles: 100}  # ten times fewer
       - {trackers.n_particles: 3000}  # three times more
 
-faults:  # measurement-fault scenarios (issue 6): each sets measurement.faults (replacing it) and reruns the trackers below on the sweeps' runs, the same noise realisations as the no-fault reference (paired)
+faults:  # measurement-fault scenarios: each sets measurement.faults (replacing it) and reruns the trackers below on the sweeps' runs, the same noise realisations as the no-fault reference (paired)
   variants:  # the trackers run under every fault: a name of the variants section ({} = as defined there, or overrides of it) or a new variant defined the same way
     rls_pf: {}  # the paper's method, as in Tab. 1
     rls_pf_robust: {method: rls_pf, likelihood: student_t}  # the paper's PF with the robust Student-t likelihood (trackers.likelihood_df degrees of freedom, scale meas_std): what a likelihood that expects outliers buys

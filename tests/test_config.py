@@ -120,7 +120,7 @@ BAD = [
     ),
 ]
 
-# The issue asks for at least 20 bad configs through the CLI and the Snakefile (test_pipeline
+# At least 20 bad configs, each through the CLI and the Snakefile (test_pipeline
 # runs every case above, and its own YAML-text cases, through both).
 assert len(BAD) >= 20, len(BAD)
 

@@ -1,4 +1,4 @@
-"""Numerical faults (issue 6): every tracker, on every engine, keeps finite and sensible numbers.
+"""Numerical faults: every tracker, on every engine, keeps finite and sensible numbers.
 
 Each case asserts values, not just the absence of an exception: an outlier whose likelihood
 underflows for every particle, an identifier left without excitation for 10^4 steps (RLS

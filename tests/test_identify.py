@@ -168,7 +168,7 @@ def test_batch_on_clean_data_returns_kappa_times_parameters(a: float, b: float, 
     # Exact relation: limited by rounding only. The samples carry about eps |x| of error, and
     # Phi ~ 8h^3 x''' amplifies it by |x| / (8h^3 |x'''|), up to 1e-9 here (|x| up to 7e3).
     assert err(kappa(z) * p) <= 1e-7
-    # First order, NOTES.md's statement with the sign corrected: (a, b) (1 + a h / 8), with the
+    # First order (identify.py's Notes): (a, b) (1 + a h / 8), not divided by it, with the
     # next-order term 7 z^2 / 24 (1 + O(z)) as the tolerance.
     assert err((1 + z / 8) * p) <= 7 / 24 * z**2 * (1 + abs(z)) + 1e-7
     if a != 0:
@@ -242,7 +242,8 @@ def test_bad_alpha_raises(alpha: float) -> None:
 
 
 def test_errors_in_variables_bias_on_white_noise() -> None:
-    # NOTES.md: on pure white noise, a -> cov(Phi, lambda1) / var(lambda1) = 120 h / (384 h^2).
+    # identify.py's Notes: on pure white noise,
+    # a -> cov(Phi, lambda1) / var(lambda1) = 120 h / (384 h^2).
     h, s = 0.02, 2e-4
     rng = np.random.default_rng(20150110)
     x = s * rng.standard_normal(200_000)

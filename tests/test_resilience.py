@@ -1,4 +1,4 @@
-"""Resilience of the pipeline (issue 6): a killed run loses nothing and resumes to the same bytes,
+"""Resilience of the pipeline: a killed run loses nothing and resumes to the same bytes,
 and two runs at once do not interfere.
 
 Each pipeline runs the way ``make report`` runs it (the Makefile's own recipe, with the venv's

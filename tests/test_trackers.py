@@ -151,8 +151,8 @@ def test_pf_seeding():
 def test_positive_control_identifies_a_and_b(method, feed):
     """On a series of eq. (2) itself with a transient in the acceleration, sampled slowly
     (h = 50 ms) and measured almost without noise (1 nrad: the regime where the raw-sample
-    regression is not biased towards 5/(16 h), NOTES.md), the identification inside the tracker
-    recovers (a, b) up to the stencil's own factor kappa(a h) on clean data.
+    regression is not biased towards 5/(16 h), identify.py's Notes), the identification inside
+    the tracker recovers (a, b) up to the stencil's own factor kappa(a h) on clean data.
 
     The PF's filtered feed is left out: a bootstrap PF cannot follow a 1 nrad likelihood (its
     estimates, and so that feed, are poor), which is a finding, not the identification's fault.

@@ -218,7 +218,7 @@ def _cmd_collect(args: argparse.Namespace, cfg: dict) -> None:
         rows = [{"sweep": "main", "point": 0, "setting": "{}", **r} for r in store.read_csv(main)]
         for path in parts:
             rows += store.read_csv(path)
-        # One column per swept setting (DESIGN.md), blank where a row does not override it.
+        # One column per swept setting, blank where a row does not override it.
         keys = sorted({k for r in rows for k in json.loads(r["setting"])})
         for r in rows:
             setting = json.loads(r["setting"])

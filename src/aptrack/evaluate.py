@@ -24,7 +24,7 @@ import numpy as np
 from . import metrics
 
 INDICATORS = ("error_margin", "rmse", "response_time", "lose_tracking")
-#: After a blackout (issue 6): the time to re-acquire, and whether the run re-acquired at all.
+#: After a blackout: the time to re-acquire, and whether the run re-acquired at all.
 REACQUISITION = ("reacquisition_time", "reacquired")
 UNITS = {
     "error_margin": "mrad",
@@ -278,7 +278,9 @@ def identified_bands(params: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def errors_in_variables(z: np.ndarray, truth: np.ndarray, h: float) -> dict[str, float]:
-    """The raw-sample regression's bias (NOTES.md): batch LS of eq. (10), no forgetting.
+    """The raw-sample regression's bias: batch LS of eq. (10), no forgetting.
+
+    The bias is derived in ``aptrack.identify``'s Notes (errors in variables).
 
     On the measurement noise alone (z - truth) and on the measurements themselves (signal plus
     noise), pooled over runs and both axes; the prediction is a = 5 / (16 h).

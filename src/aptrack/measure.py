@@ -5,7 +5,7 @@ to the true azimuth and elevation of eq. (15). Run i draws from the i-th child o
 measurement stream of ``np.random.SeedSequence(seed)``, so every tracker sees the same
 realisations (paired runs) and a run's noise does not depend on how many runs are made.
 
-Measurement faults (issue 6; ``measurement.faults``, none by default) corrupt those
+Measurement faults (``measurement.faults``, none by default) corrupt those
 measurements. The paper assumes a clean sensor; these are the ways a real fine-tracking camera
 fails:
 
