@@ -183,7 +183,7 @@ display(
             {
                 **r,
                 "mean [95% CI]": report.with_ci(
-                    *map(float, (r["mean"], r["ci_low"], r["ci_high"])), 3
+                    *map(float, (r["mean"], r["ci_low"], r["ci_high"]))
                 ),
             }
             for r in summary
@@ -198,7 +198,7 @@ display(
             {
                 **r,
                 "ratio [95% CI]": report.with_ci(
-                    *map(float, (r["ratio"], r["ci_low"], r["ci_high"])), 3
+                    *map(float, (r["ratio"], r["ci_low"], r["ci_high"]))
                 ),
             }
             for r in ratios
@@ -220,7 +220,14 @@ display(
 tuning = report.read_csv("data/tuning.csv")
 display(
     report.table(
-        [{**r, "chosen": "yes" if r["chosen"] == "1" else ""} for r in tuning],
+        [
+            {
+                "process_noise": f"{float(r['process_noise']):g}",
+                "rmse_mrad": report.fmt(float(r["rmse_mrad"])),
+                "chosen": "yes" if r["chosen"] == "1" else "",
+            }
+            for r in tuning
+        ],
         {"process_noise": "q / (rad^2/s^5)", "rmse_mrad": "mean RMSE / mrad", "chosen": "chosen"},
         caption=f"Kalman process-noise grid on {cfg['tuning']['runs']} held-out runs ({AXIS} RMSE)",
     )

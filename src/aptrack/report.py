@@ -9,6 +9,7 @@ exports it with nbconvert, images embedded, so the HTML opens offline.
 from __future__ import annotations
 
 import html
+import math
 import os
 import platform
 import subprocess
@@ -139,6 +140,9 @@ def render(
     from .store import atomic_path
 
     nb = jupytext.read(notebook)
+    # The page's title: the notebook's own, else its first heading (nbconvert would say
+    # "Notebook").
+    nb.metadata.setdefault("title", notebook_title(nb))
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python", "language": "python"}
     os.environ["APTRACK_CONFIG"] = os.pathsep.join(
         str(p.resolve()) for p in config_mod.split_paths(config_path)
@@ -173,6 +177,19 @@ def render(
             nbformat.write(nb, tmp)
 
 
+def notebook_title(nb: Any) -> str:
+    """A notebook's title: its metadata's ``title``, else the text of its first ``#`` heading."""
+    if nb.metadata.get("title"):
+        return str(nb.metadata["title"])
+    for cell in nb.cells:
+        if cell.cell_type != "markdown":
+            continue
+        for line in cell.source.splitlines():
+            if line.startswith("# "):
+                return line[2:].strip()
+    return Path(str(nb.metadata.get("jupytext", {}).get("path", "report"))).stem
+
+
 def _kernel_manager():
     from jupyter_client.manager import KernelManager
 
@@ -185,13 +202,51 @@ def _kernel_manager():
     return ThisPythonKernel
 
 
-def fmt(x: float, digits: int = 2) -> str:
-    """A number for prose and tables: fixed decimals, no trailing noise."""
-    return f"{x:.{digits}f}"
+def _decimals(x: float, significant: int) -> int:
+    """Decimals that show ``x`` to the given significant digits (none for large numbers)."""
+    if x == 0 or not math.isfinite(x):
+        return 0
+    return max(0, significant - 1 - math.floor(math.log10(abs(x))))
 
 
-def with_ci(mean: float, lo: float, hi: float, digits: int = 2) -> str:
-    """``mean [lo, hi]`` with the given decimals."""
+def _wide(*xs: float) -> bool:
+    """Whether fixed-point notation would be unreadable: very large or very small magnitudes."""
+    big = max(abs(x) for x in xs)
+    return big >= 1e5 or 0 < big < 1e-3
+
+
+def fmt(x: float, digits: int | None = None) -> str:
+    """A number for prose and tables, to three significant digits (``digits``: fixed decimals).
+
+    ``fmt(0.3256217657) == "0.326"``, ``fmt(12.34) == "12.3"``, ``fmt(4.2e6) == "4.20e+06"``.
+    """
+    if digits is not None:
+        return f"{x:.{digits}f}"
+    if not math.isfinite(x):
+        return str(x)
+    if _wide(x):
+        return f"{x:.2e}"
+    return f"{x:.{_decimals(x, 3)}f}"
+
+
+def with_ci(mean: float, lo: float, hi: float, digits: int | None = None) -> str:
+    """``mean [lo, hi]``, all three to the same decimal place: the interval's precision.
+
+    By default the place is the coarser of two significant digits of the interval's half-width
+    and three significant digits of the largest of the three numbers, so that no digit is shown
+    that the interval says is noise (``2.834 [2.801, 2.867]`` reads ``2.83 [2.80, 2.87]``).
+    ``digits`` sets fixed decimals instead.
+    """
+    values = (mean, lo, hi)
+    if digits is None:
+        if not all(math.isfinite(v) for v in values):
+            return f"{fmt(mean)} [{fmt(lo)}, {fmt(hi)}]"
+        if _wide(*values):
+            return f"{mean:.2e} [{lo:.2e}, {hi:.2e}]"
+        half = (hi - lo) / 2
+        digits = _decimals(max(map(abs, values)), 3)
+        if half > 0:
+            digits = min(digits, _decimals(half, 2))
     return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
@@ -465,7 +520,7 @@ def sensitivity_rows(
         for tracker in (denominator, numerator):
             m = mean(tracker, "rmse")
             row[f"{tracker} RMSE / mrad"] = with_ci(
-                float(m["mean"]), float(m["ci_low"]), float(m["ci_high"]), 3
+                float(m["mean"]), float(m["ci_low"]), float(m["ci_high"])
             )
         for ind in ("rmse", "error_margin", "lose_tracking"):
             r = ratio(ind)

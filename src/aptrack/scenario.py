@@ -34,7 +34,7 @@ import numpy as np
 SEGMENT_LABELS = {
     "circle": "circle {rate:+g} deg/s",
     "line": "line {speed:g} m/s",
-    "accel": "accelerated line {accel:g} m/s$^2$",
+    "accel": "accelerated line {accel:g} m/s²",
 }
 
 
