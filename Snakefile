@@ -17,6 +17,7 @@ import snakemake.common.configfile
 from snakemake.utils import min_version, validate
 
 from aptrack import config as aptrack_config
+from aptrack import deps as aptrack_deps
 
 min_version("9.0")
 
@@ -68,17 +69,20 @@ ENV = "envs/aptrack.yaml"
 PACKAGE = BASE / "src" / "aptrack"
 
 
-def code(*modules):
-    """The package files a rule runs: the CLI, config and store, plus the modules named.
+def code(*entries):
+    """The package files a rule runs: the CLI and what every job runs, plus the entries' imports.
 
-    A name without ``.py`` is a subpackage: every module in it, so a file added there is an
-    input too.
+    An entry is a module (``"scenario.py"``), a subpackage (``"trackers"``: all its modules) or a
+    script outside the package (``"notebooks/report.py"``); aptrack.deps adds every package
+    module the entries import, transitively, so a module added to the package is an input of
+    each rule whose code imports it, with no edit here. The imports of the CLI and the config are
+    not followed: the CLI imports each stage's modules inside its subcommand (the rule names
+    them; a test checks it), and the config's validation reads the tracker registry, which
+    decides whether a job runs, not what it writes.
     """
-    out = []
-    for m in ("cli.py", "config.py", "store.py", "rng.py", *modules):
-        path = PACKAGE / m
-        out += sorted(map(str, path.glob("*.py"))) if path.is_dir() else [str(path)]
-    return out
+    base = [str(PACKAGE / m) for m in ("__init__.py", "__main__.py", "cli.py", "config.py")]
+    stop = ("aptrack.cli", "aptrack.config")
+    return sorted({*base, *aptrack_deps.files("store.py", "rng.py", *entries, base=BASE, stop=stop)})
 
 
 def sections(*keys):
@@ -155,8 +159,7 @@ rule tune:
 
 rule track:
     input:
-        code("experiment.py", "trackers", "fastpf.py", "model.py", "identify.py", "particle.py",
-             "measure.py", "evaluate.py"),
+        code("experiment.py", "trackers"),
         measurements="data/measurements.npz",
         tuning=lambda w: ["data/tuning.csv"] if tuned(w.variant) else [],
     output:
@@ -233,8 +236,7 @@ for _fault in FAULTS:
 
 rule sweep_track:
     input:
-        code("experiment.py", "trackers", "fastpf.py", "model.py", "identify.py", "particle.py", "measure.py",
-             "scenario.py", "evaluate.py"),
+        code("experiment.py", "trackers"),
     output:
         "data/sweeps/tracks/{key}.npz",
     wildcard_constraints:
@@ -390,8 +392,7 @@ rule fig3:
 
 rule report:
     input:
-        code("report.py", "scenario.py", "evaluate.py", "experiment.py", "plots.py", "speed.py",
-             "trackers"),
+        code("report.py", "notebooks/report.py"),
         notebook=str(BASE / "notebooks" / "report.py"),
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         scenario="data/scenario.csv",

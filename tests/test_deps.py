@@ -1,0 +1,69 @@
+"""The rules' code inputs: derived from the imports, and covering what each subcommand imports."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+from conftest import REPO
+
+from aptrack import deps
+
+STOP = ("aptrack.cli", "aptrack.config")
+BASE = {"aptrack", "aptrack.__main__", "aptrack.cli", "aptrack.config"}
+
+
+def _rules():
+    """Each rule of the Snakefile: its name, the entries of its ``code(...)`` and its command."""
+    text = (REPO / "Snakefile").read_text()
+    blocks = re.split(r"^rule (\w+):", text, flags=re.M)[1:]
+    out = []
+    for name, body in zip(blocks[::2], blocks[1::2], strict=True):
+        command = re.search(r"python -m aptrack ([\w-]+)", body)
+        if command is None:
+            continue
+        call = re.search(r"code\(([^)]*)\)", body)
+        assert call, f"rule {name} runs the package but has no code() input"
+        entries = ast.literal_eval(f"({call.group(1)},)") if call.group(1).strip() else ()
+        out.append((name, entries, command.group(1)))
+    return out
+
+
+RULES = _rules()
+
+
+def test_every_rule_that_runs_the_package_is_checked():
+    assert {"scenario", "track", "report", "fig3", "collect"} <= {r[0] for r in RULES}
+
+
+@pytest.mark.parametrize(("rule", "entries", "command"), RULES, ids=[r[0] for r in RULES])
+def test_rule_inputs_cover_its_subcommands_imports(rule, entries, command):
+    files = deps.files("store.py", "rng.py", *entries, base=REPO, stop=STOP)
+    names = {deps.module_name(Path(f)) for f in files} | BASE
+    missing = deps.command_modules(command) - names
+    assert not missing, f"rule {rule}: name {sorted(missing)} in its code() (its CLI imports them)"
+
+
+def test_files_follow_imports_transitively():
+    names = {deps.module_name(Path(f)) for f in deps.files("experiment.py")}
+    # experiment -> trackers -> rls_pf -> fastpf (inside a function) -> model
+    assert {"aptrack.trackers.rls_pf", "aptrack.fastpf", "aptrack.model"} <= names
+    assert "aptrack.plots" not in names
+
+
+def test_stop_lists_a_module_without_following_it():
+    names = {
+        deps.module_name(Path(f))
+        for f in deps.files("config.py", stop=["aptrack.config"])
+    }
+    assert names == {"aptrack", "aptrack.config"}
+
+
+def test_a_script_outside_the_package_gives_what_it_imports():
+    names = {
+        deps.module_name(Path(f))
+        for f in deps.files("notebooks/report.py", base=REPO, stop=STOP)
+    }
+    assert {"aptrack.report", "aptrack.plots", "aptrack.speed"} <= names
