@@ -17,6 +17,14 @@ from pathlib import Path
 from . import config as config_mod
 from .store import atomic_path
 
+#: The long stages run their Monte Carlo runs in this many batches, logging a line after each
+#: (the numbers are those of one batch: each run keeps its own seed).
+PROGRESS_CHUNKS = 10
+
+
+def _progress(line: str) -> None:
+    print(line, flush=True)
+
 
 def _cmd_validate(args: argparse.Namespace, cfg: dict) -> None:
     print(f"{args.config}: valid (sha256 {config_mod.config_hash(cfg)[:12]})")
@@ -56,7 +64,9 @@ def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
 
     data = store.load_npz(args.measurements)
     start = time.process_time()
-    method, res = experiment.run_variant(cfg, args.variant, data["z"], args.tuning)
+    method, res = experiment.run_variant(
+        cfg, args.variant, data["z"], args.tuning, chunks=PROGRESS_CHUNKS, progress=_progress
+    )
     cpu = time.process_time() - start
     out = {"predicted": res.predicted, "filtered": res.filtered.astype(np.float32)}
     if res.params is not None:
@@ -142,7 +152,9 @@ def _cmd_sweep_track(args: argparse.Namespace, cfg: dict) -> None:
         raise SystemExit("aptrack sweep-track: give --sweep and --point, or --fault")
     from . import experiment
 
-    _, res = experiment.run_variant(pcfg, args.variant, data["z"])
+    _, res = experiment.run_variant(
+        pcfg, args.variant, data["z"], chunks=PROGRESS_CHUNKS, progress=_progress
+    )
     with atomic_path(args.out) as tmp:
         store.save_npz(tmp, predicted=res.predicted)
 

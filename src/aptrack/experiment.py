@@ -16,7 +16,7 @@ indicators of every run on every axis, and after a measurement gap to the re-acq
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -24,6 +24,7 @@ import numpy as np
 from . import config as config_mod
 from . import evaluate as evaluate_mod
 from . import measure, trackers
+from .rng import Runs
 from .store import read_csv
 
 
@@ -55,12 +56,26 @@ def tracker_seed(cfg: Mapping[str, Any]) -> np.random.SeedSequence:
 
 
 def run_variant(
-    cfg: Mapping[str, Any], variant: str, z: np.ndarray, tuning: str | None = None
+    cfg: Mapping[str, Any],
+    variant: str,
+    z: np.ndarray,
+    tuning: str | None = None,
+    *,
+    chunks: int = 1,
+    progress: Callable[[str], Any] | None = None,
+    start: int = 0,
 ) -> tuple[str, trackers.TrackResult]:
     """Run one variant on measurements ``z`` with the config's tracker seed: (method, result).
 
     ``tuning`` is the tuning stage's CSV, needed by a variant whose process noise is "tuned".
+    With ``chunks`` > 1 the runs (``z``'s first axis) go through the tracker in that many
+    batches, each given its own runs' seeds (:class:`aptrack.rng.Runs`), so the result is the
+    one of a single call; ``progress`` is then called with a line after each batch (a job's log
+    shows how far a long run has got). ``start`` is the index of ``z``'s first series in a
+    larger batch (the first of its seeds).
     """
+    if chunks > 1 and z.ndim > 1 and z.shape[0] > 1:
+        return _run_in_chunks(cfg, variant, z, tuning, chunks, progress or print)
     method, params = variant_spec(cfg, variant)
     if params.get("process_noise") == "tuned":
         if not tuning:
@@ -69,7 +84,39 @@ def run_variant(
             )
         params["process_noise"] = tuned_process_noise(tuning)
     h = float(cfg["scenario"]["h"])
-    return method, trackers.track(z, h, method, seed=tracker_seed(cfg), **params)
+    seed = tracker_seed(cfg) if start == 0 else Runs(tracker_seed(cfg), start)
+    return method, trackers.track(z, h, method, seed=seed, **params)
+
+
+def _run_in_chunks(cfg, variant, z, tuning, chunks, progress):
+    """:func:`run_variant` over batches of runs, with a progress line after each."""
+    import time
+
+    runs = z.shape[0]
+    per_run = int(np.prod(z.shape[1:-1]))  # series per run (the axes): seeds are per series
+    size = -(-runs // min(chunks, runs))
+    parts, start = [], time.perf_counter()
+    for first in range(0, runs, size):
+        chunk = z[first : first + size]
+        method, res = run_variant(cfg, variant, chunk, tuning, start=first * per_run)
+        parts.append(res)
+        done = min(first + size, runs)
+        progress(
+            f"{variant}: {done} of {runs} runs ({100 * done // runs}%), "
+            f"{time.perf_counter() - start:.1f} s"
+        )
+    info = {
+        k: np.concatenate([p.info[k] for p in parts])
+        if isinstance(v, np.ndarray) and v.ndim
+        else v
+        for k, v in parts[0].info.items()
+    }
+    return method, trackers.TrackResult(
+        np.concatenate([p.predicted for p in parts]),
+        np.concatenate([p.filtered for p in parts]),
+        None if parts[0].params is None else np.concatenate([p.params for p in parts]),
+        info,
+    )
 
 
 def tune_process_noise(
