@@ -69,7 +69,10 @@ ENV = "envs/aptrack.yaml"
 PACKAGE = BASE / "src" / "aptrack"
 
 
-def code(*entries):
+COMPILED = "data/compiled.txt"
+
+
+def code(*entries, kernel=True):
     """The package files a rule runs: the CLI and what every job runs, plus the entries' imports.
 
     An entry is a module (``"scenario.py"``), a subpackage (``"trackers"``: all its modules) or a
@@ -78,11 +81,13 @@ def code(*entries):
     each rule whose code imports it, with no edit here. The imports of the CLI and the config are
     not followed: the CLI imports each stage's modules inside its subcommand (the rule names
     them; a test checks it), and the config's validation reads the tracker registry, which
-    decides whether a job runs, not what it writes.
+    decides whether a job runs, not what it writes. A rule whose code includes the compiled
+    kernel (fastpf) also waits for the ``compile`` rule (``kernel=False`` for that rule itself).
     """
     base = [str(PACKAGE / m) for m in ("__init__.py", "__main__.py", "cli.py", "config.py")]
     stop = ("aptrack.cli", "aptrack.config")
-    return sorted({*base, *aptrack_deps.files("store.py", "rng.py", *entries, base=BASE, stop=stop)})
+    files = sorted({*base, *aptrack_deps.files("store.py", "rng.py", *entries, base=BASE, stop=stop)})
+    return files + [COMPILED] if kernel and str(PACKAGE / "fastpf.py") in files else files
 
 
 def sections(*keys):
@@ -93,10 +98,34 @@ def sections(*keys):
 VARIANTS = sorted(CFG["variants"])
 
 
+# `snakemake --report FILE` (`make workflow-report`): Snakemake's own report of the run, listing
+# the outputs marked report() below (the figures, Tab. 1, the replication report) with captions.
+report: "captions/workflow.rst"
+
+
 rule all:
     default_target: True
     input:
         "report/report.html",
+
+
+# numba compiles the kernels on first use into its cache beside the source. Compiled once here,
+# before the jobs that use them, they are loaded by every later job instead of being compiled by
+# each job of the first wave at once (on a cluster: into one shared directory). The marker's
+# content is fixed, so the data stay byte-identical.
+rule compile:
+    input:
+        code("trackers", kernel=False),
+    output:
+        COMPILED,
+    log:
+        "logs/compile.log",
+    benchmark:
+        "logs/benchmarks/compile.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack compile --out {output:q} > {log:q} 2>&1"
 
 
 rule scenario:
@@ -190,7 +219,7 @@ rule metrics:
         tracks=expand("data/tracks/{variant}.npz", variant=VARIANTS),
     output:
         indicators="data/main/indicators.csv",
-        tab1="data/tab1.csv",
+        tab1=report("data/tab1.csv", caption="captions/tab1.rst", category="Tab. 1"),
         ratios="data/main/ratios.csv",
         runs="data/indicators_runs.npz",
         fig4="data/fig4.npz",
@@ -356,7 +385,9 @@ rule fig4:
         code("plots.py", "scenario.py"),
         data="data/fig4.npz",
     output:
-        png="figures/fig4_tracking_error.png",
+        png=report(
+            "figures/fig4_tracking_error.png", caption="captions/fig4.rst", category="Figures"
+        ),
         svg="figures/fig4_tracking_error.svg",
     params:
         cfg=sections("scenario", "metrics", "figures"),
@@ -375,7 +406,9 @@ rule fig3:
         code("scenario.py", "plots.py"),
         scenario="data/scenario.csv",
     output:
-        png="figures/fig3_trajectory.png",
+        png=report(
+            "figures/fig3_trajectory.png", caption="captions/fig3.rst", category="Figures"
+        ),
         svg="figures/fig3_trajectory.svg",
     params:
         cfg=sections("scenario", "figures"),
@@ -405,7 +438,7 @@ rule report:
         measurements="data/measurements.npz",
         tracks=expand("data/tracks/{variant}.npz", variant=VARIANTS),
     output:
-        html="report/report.html",
+        html=report("report/report.html", caption="captions/report.rst", category="Report"),
         ipynb="report/report.ipynb",
     params:
         cfg=aptrack_config.config_hash(CFG),

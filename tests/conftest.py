@@ -12,7 +12,7 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config" / "config.yaml"
 #: What a copy of the pipeline needs: the workflow, its config, notebook, package and inputs.
-PIPELINE = ("Snakefile", "config", "notebooks", "src", "data/paper", "envs")
+PIPELINE = ("Snakefile", "config", "captions", "notebooks", "src", "data/paper", "envs")
 
 
 def copy_pipeline(dest: Path, source: Path = REPO) -> Path:

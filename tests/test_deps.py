@@ -26,7 +26,8 @@ def _rules():
             continue
         call = re.search(r"code\(([^)]*)\)", body)
         assert call, f"rule {name} runs the package but has no code() input"
-        entries = ast.literal_eval(f"({call.group(1)},)") if call.group(1).strip() else ()
+        args = ast.parse(f"code({call.group(1)})", mode="eval").body.args
+        entries = tuple(ast.literal_eval(a) for a in args)
         out.append((name, entries, command.group(1)))
     return out
 

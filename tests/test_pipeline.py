@@ -261,6 +261,7 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     build()
     edit("particle.py")
     assert planned() == {
+        "compile",
         "track",
         "metrics",
         "sweep_track",

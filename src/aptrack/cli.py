@@ -265,6 +265,33 @@ def _cmd_fig3(args: argparse.Namespace, cfg: dict) -> None:
     _save_figure(plots.fig3_trajectory(scn), args.out, cfg)
 
 
+def _cmd_compile(args: argparse.Namespace, cfg: dict) -> None:
+    """Compile the numba kernels into their cache with one small run of each path.
+
+    The pipeline runs this once before the stages that use the kernels, so that parallel jobs
+    (a cluster's first wave) load the cache instead of each compiling the same code at once.
+    """
+    import time
+
+    import numpy as np
+
+    from . import trackers
+
+    start = time.perf_counter()
+    h, z = 0.02, 1e-3 * np.sin(np.linspace(0.0, 1.0, 40))[None].repeat(2, 0)
+    for likelihood in trackers.LIKELIHOODS:
+        opts = {"n_particles": 16, "likelihood": likelihood}
+        trackers.track(z, h, "rls_pf", seed=0, **opts)  # the whole-series kernel
+        pf = trackers.make("rls_pf", h, runs=2, seed=0, **opts)  # the per-step kernels
+        pf.update(z[:, 0])
+        for k in range(1, 5):
+            pf.predict()
+            pf.update(z[:, k])
+    with atomic_path(args.out) as tmp:
+        tmp.write_text("the numba kernels of aptrack.fastpf are compiled into their cache\n")
+    print(f"compiled (or loaded) the kernels in {time.perf_counter() - start:.1f} s")
+
+
 def _cmd_report(args: argparse.Namespace, cfg: dict) -> None:
     from . import report
 
@@ -293,6 +320,7 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
     "report": (_cmd_report, "execute the report notebook into self-contained HTML"),
+    "compile": (_cmd_compile, "compile the numba kernels into their cache (before parallel jobs)"),
 }
 
 
@@ -301,6 +329,7 @@ _PNG = {"required": True, "help": "PNG to write (the SVG goes beside it)"}
 #: Each subcommand's arguments besides --config: (flag, argparse keywords).
 ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
     "validate": [],
+    "compile": [("--out", {**_REQ, "help": "marker file to write when done"})],
     "schema": [("--out", {"help": "file to write (default: config/trackers.schema.yaml)"})],
     "scenario": [("--out", {**_REQ, "help": "CSV to write"})],
     "measure": [
