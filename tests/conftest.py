@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import copy
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -61,3 +64,25 @@ def tiny_config_file(tmp_path, default_config) -> Path:
     path = tmp_path / "tiny.yaml"
     path.write_text(yaml.safe_dump(tiny_config(default_config), sort_keys=False))
     return path
+
+
+@pytest.fixture(scope="session")
+def tiny_build(tmp_path_factory, default_config):
+    """One pipeline run on the tiny config, shared by the end-to-end checks: (workdir, file, cfg).
+
+    Snakemake runs from this interpreter's bin (its shell rules find ``python`` on PATH). The
+    checks only read the workdir; a check that changes files works on a copy.
+    """
+    workdir = tmp_path_factory.mktemp("pipeline")
+    cfg = tiny_config(default_config)
+    configfile = workdir / "tiny.yaml"
+    configfile.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    bin_dir = Path(sys.executable).parent
+    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}"}
+    args = ["snakemake", "-s", str(REPO / "Snakefile"), "-d", str(workdir), "--cores", "2"]
+    res = subprocess.run(
+        [*args, "--config", f"configfile={configfile}"],
+        cwd=workdir, env=env, capture_output=True, text=True, timeout=900,
+    )
+    assert res.returncode == 0, res.stdout + res.stderr
+    return workdir, configfile, cfg

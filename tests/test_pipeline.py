@@ -63,17 +63,9 @@ def outputs(workdir):
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    """One pipeline run on the tiny config, shared by the checks below."""
-    from conftest import CONFIG, tiny_config
-
-    workdir = tmp_path_factory.mktemp("pipeline")
-    cfg = tiny_config(yaml.safe_load(CONFIG.read_text()))
-    configfile = workdir / "tiny.yaml"
-    configfile.write_text(yaml.safe_dump(cfg, sort_keys=False))
-    res = snakemake(workdir, configfile)
-    assert res.returncode == 0, res.stdout + res.stderr
-    return workdir, configfile, cfg
+def built(tiny_build):
+    """One pipeline run on the tiny config (conftest's, shared with the browser test)."""
+    return tiny_build
 
 
 def test_report_contains_fig3(built):

@@ -1,0 +1,51 @@
+# A cluster-sized run, merged over config/config.yaml (Snakemake's --configfile; `make cluster`
+# uses it): every key not set here keeps its default and its reason there. Checked (validated
+# and dry-run) by the tests, not run by them: on a 2-core machine it would take days.
+monte_carlo:
+  runs: 2000  # Tab. 1's Monte Carlo runs: 95% CIs about 4.5 times narrower than on 100 runs
+tuning:
+  runs: 200  # held-out realisations the Kalman process-noise grid is scored on
+sweeps:
+  runs: 500  # runs per sweep point and fault scenario
+  points:  # dense sweeps: each replaces the default's list of that name
+    sampling_period:
+      - {scenario.h: 0.005}
+      - {scenario.h: 0.01}
+      - {scenario.h: 0.04}
+      - {scenario.h: 0.05}
+      - {scenario.h: 0.1}
+    sensor_noise:
+      - {measurement.meas_std_mrad: 0.025, trackers.meas_std: 2.5e-5}
+      - {measurement.meas_std_mrad: 0.05, trackers.meas_std: 5.0e-5}
+      - {measurement.meas_std_mrad: 0.1, trackers.meas_std: 1.0e-4}
+      - {measurement.meas_std_mrad: 0.4, trackers.meas_std: 4.0e-4}
+      - {measurement.meas_std_mrad: 0.8, trackers.meas_std: 8.0e-4}
+      - {measurement.meas_std_mrad: 1.6, trackers.meas_std: 1.6e-3}
+    kalman_process_noise:
+      - {variants.kalman.process_noise: 1.0e-9}
+      - {variants.kalman.process_noise: 1.0e-8}
+      - {variants.kalman.process_noise: 1.0e-7}
+      - {variants.kalman.process_noise: 1.0e-6}
+      - {variants.kalman.process_noise: 1.0e-5}
+      - {variants.kalman.process_noise: 1.0e-3}
+      - {variants.kalman.process_noise: 1.0e-2}
+      - {variants.kalman.process_noise: 1.0e-1}
+    pf_process_noise:
+      - {trackers.pf_process_noise: 1.0e-7}
+      - {trackers.pf_process_noise: 1.0e-6}
+      - {trackers.pf_process_noise: 1.0e-5}
+      - {trackers.pf_process_noise: 1.0e-3}
+      - {trackers.pf_process_noise: 1.0e-2}
+      - {trackers.pf_process_noise: 1.0e-1}
+    forgetting:
+      - {trackers.forgetting: 0.9}
+      - {trackers.forgetting: 0.95}
+      - {trackers.forgetting: 0.98}
+      - {trackers.forgetting: 0.995}
+      - {trackers.forgetting: 0.998}
+      - {trackers.forgetting: 0.999}
+    particles:
+      - {trackers.n_particles: 100}
+      - {trackers.n_particles: 300}
+      - {trackers.n_particles: 3000}
+      - {trackers.n_particles: 10000}
