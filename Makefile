@@ -13,6 +13,8 @@ CLUSTERSTAMP := $(CLUSTER)/.installed
 CONFIG ?= config/config.yaml
 CORES ?= all
 PROFILE ?= profiles/slurm
+OVERLAY ?= config/large.yaml
+SLURM ?=
 # Snakemake's shell rules find `python` on PATH: run everything with the venv first on it.
 RUN := PATH="$(BIN):$$PATH"
 PIP := --disable-pip-version-check --no-input --quiet
@@ -32,7 +34,7 @@ report: $(STAMP) unlock-stale ## run the pipeline: report/report.html
 	$(SMK) --cores $(CORES) --rerun-incomplete --show-failed-logs
 
 dry-run: $(STAMP) ## the jobs `make report` would run, and why
-	$(SMK) --dry-run --reason
+	$(SMK) --dry-run
 
 # The rule graph as mermaid (report/rulegraph.mmd, also the README's diagram, rewritten in place)
 # and dot (report/rulegraph.dot; rendered to SVG where graphviz's `dot` is installed).
@@ -124,9 +126,11 @@ cluster-venv: $(CLUSTERSTAMP) ## create .venv-cluster (.venv plus the executor p
 
 # On a cluster's login node: submit every job through the profile (default profiles/slurm).
 # Snakemake stays in the foreground until the last job ends: run it inside tmux or screen.
-cluster: $(CLUSTERSTAMP) unlock-stale ## run the pipeline on a cluster: PROFILE=profiles/slurm
+# OVERLAY is merged over config/config.yaml (--configfile); SLURM passes site options (account,
+# partition, --sdm conda) through.
+cluster: $(CLUSTERSTAMP) unlock-stale ## the pipeline on SLURM: OVERLAY=config/large.yaml SLURM="..."
 	PATH="$(BIN):$$PATH" $(CLUSTER)/bin/snakemake --workflow-profile $(PROFILE) \
-		--config configfile=$(CONFIG) --rerun-incomplete --show-failed-logs
+		--configfile $(OVERLAY) --rerun-incomplete --show-failed-logs $(SLURM)
 
 clean: ## remove everything the pipeline generated
 	rm -rf data/scenario.csv data/tracks data/*.csv figures report logs .snakemake
