@@ -31,7 +31,7 @@ help: ## list the targets
 # to a temporary name and renamed, so they are whole) is simply run again. --show-failed-logs:
 # a failing job's log is printed, not only its path.
 report: $(STAMP) unlock-stale ## run the pipeline: report/report.html
-	$(SMK) --cores $(CORES) --rerun-incomplete --show-failed-logs
+	$(RUN) snakemake --cores $(CORES) --rerun-incomplete --show-failed-logs --config configfile=$(CONFIG)
 
 dry-run: $(STAMP) ## the jobs `make report` would run, and why
 	$(SMK) --dry-run

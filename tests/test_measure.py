@@ -400,7 +400,7 @@ def test_fault_text_follows_the_data(base):
     text = report.fault_text(ratios, summary, base, "radial")
     assert "significantly better under outliers, student_t" in text
     assert "every tracker re-acquired in every run" in text
-    assert "re-acquisition time is 0.40 s for every tracker" in text
+    assert "re-acquisition time is 0.400 s for every tracker" in text
     table = report.fault_table(summary, base, "radial")
     assert len(table) == len(base["faults"]["scenarios"]) * len(base["faults"]["variants"])
     assert {r["re-acquired"] for r in table if r["fault"].startswith("blackout")} == {
