@@ -66,7 +66,7 @@ envvars:
 ENV = "envs/aptrack.yaml"
 
 
-PACKAGE = BASE / "src" / "aptrack"
+PACKAGE = (BASE / "src" / "aptrack").resolve()
 
 
 COMPILED = "data/compiled.txt"
@@ -86,7 +86,10 @@ def code(*entries, kernel=True):
     """
     base = [str(PACKAGE / m) for m in ("__init__.py", "__main__.py", "cli.py", "config.py")]
     stop = ("aptrack.cli", "aptrack.config")
-    files = sorted({*base, *aptrack_deps.files("store.py", "rng.py", *entries, base=BASE, stop=stop)})
+    found = aptrack_deps.files(
+        "store.py", "rng.py", *entries, base=BASE, stop=stop, package=PACKAGE
+    )
+    files = sorted({*base, *found})
     return files + [COMPILED] if kernel and str(PACKAGE / "fastpf.py") in files else files
 
 

@@ -254,6 +254,7 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     edit("particle.py")
     assert planned() == {
         "compile",
+        "tune",
         "track",
         "metrics",
         "sweep_track",
