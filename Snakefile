@@ -72,7 +72,7 @@ ENV = "envs/aptrack.yaml"
 PACKAGE = (BASE / "src" / "aptrack").resolve()
 
 
-COMPILED = "data/compiled.txt"
+COMPILED = "data/compiled.csv"
 
 
 def code(*entries, kernel=True):

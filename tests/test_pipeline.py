@@ -358,7 +358,8 @@ def test_snakemakes_own_configfile_merges_over_the_default(tmp_path, default_con
     same.write_text((REPO / "config" / "config.yaml").read_text())
     res = smk("--configfile", str(same), "-n")
     assert res.returncode == 0, res.stderr
-    assert set(re.findall(r"^rule (\w+):", res.stdout, flags=re.M)) - {"all"} == EVERYTHING
+    planned = set(re.findall(r"^rule (\w+):", res.stdout, flags=re.M)) - {"all"}
+    assert planned == EVERYTHING | {"compile"}  # a fresh directory: the kernels' warm-up too
     # A partial file changes only what it names; the jobs get both files, merged in order.
     partial = tmp_path / "partial.yaml"
     partial.write_text("monte_carlo: {runs: 3}\n")

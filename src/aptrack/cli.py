@@ -287,8 +287,8 @@ def _cmd_compile(args: argparse.Namespace, cfg: dict) -> None:
         for k in range(1, 5):
             pf.predict()
             pf.update(z[:, k])
-    with atomic_path(args.out) as tmp:
-        tmp.write_text("the numba kernels of aptrack.fastpf are compiled into their cache\n")
+    with atomic_path(args.out) as tmp:  # a fixed marker: the data stay byte-identical
+        tmp.write_text("module,state\naptrack.fastpf,compiled into numba's cache\n")
     print(f"compiled (or loaded) the kernels in {time.perf_counter() - start:.1f} s")
 
 
