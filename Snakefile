@@ -18,6 +18,7 @@ import snakemake.common.configfile
 from snakemake.utils import min_version, validate
 
 from aptrack import config as aptrack_config
+from aptrack import deps as aptrack_deps
 
 min_version("9.0")
 
@@ -68,20 +69,31 @@ envvars:
 ENV = "envs/aptrack.yaml"
 
 
-PACKAGE = BASE / "src" / "aptrack"
+PACKAGE = (BASE / "src" / "aptrack").resolve()
 
 
-def code(*modules):
-    """The package files a rule runs: the CLI, config and store, plus the modules named.
+COMPILED = "data/compiled.csv"
 
-    A name without ``.py`` is a subpackage: every module in it, so a file added there is an
-    input too.
+
+def code(*entries, kernel=True):
+    """The package files a rule runs: the CLI and what every job runs, plus the entries' imports.
+
+    An entry is a module (``"scenario.py"``), a subpackage (``"trackers"``: all its modules) or a
+    script outside the package (``"notebooks/report.py"``); aptrack.deps adds every package
+    module the entries import, transitively, so a module added to the package is an input of
+    each rule whose code imports it, with no edit here. The imports of the CLI and the config are
+    not followed: the CLI imports each stage's modules inside its subcommand (the rule names
+    them; a test checks it), and the config's validation reads the tracker registry, which
+    decides whether a job runs, not what it writes. A rule whose code includes the compiled
+    kernel (fastpf) also waits for the ``compile`` rule (``kernel=False`` for that rule itself).
     """
-    out = []
-    for m in ("cli.py", "config.py", "store.py", "rng.py", *modules):
-        path = PACKAGE / m
-        out += sorted(map(str, path.glob("*.py"))) if path.is_dir() else [str(path)]
-    return out
+    base = [str(PACKAGE / m) for m in ("__init__.py", "__main__.py", "cli.py", "config.py")]
+    stop = ("aptrack.cli", "aptrack.config")
+    found = aptrack_deps.files(
+        "store.py", "rng.py", *entries, base=BASE, stop=stop, package=PACKAGE
+    )
+    files = sorted({*base, *found})
+    return files + [COMPILED] if kernel and str(PACKAGE / "fastpf.py") in files else files
 
 
 def sections(*keys):
@@ -92,10 +104,34 @@ def sections(*keys):
 VARIANTS = sorted(CFG["variants"])
 
 
+# `snakemake --report FILE` (`make workflow-report`): Snakemake's own report of the run, listing
+# the outputs marked report() below (the figures, Tab. 1, the replication report) with captions.
+report: "captions/workflow.rst"
+
+
 rule all:
     default_target: True
     input:
         "report/report.html",
+
+
+# numba compiles the kernels on first use into its cache beside the source. Compiled once here,
+# before the jobs that use them, they are loaded by every later job instead of being compiled by
+# each job of the first wave at once (on a cluster: into one shared directory). The marker's
+# content is fixed, so the data stay byte-identical.
+rule compile:
+    input:
+        code("trackers", kernel=False),
+    output:
+        COMPILED,
+    log:
+        "logs/compile.log",
+    benchmark:
+        "logs/benchmarks/compile.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack compile --out {output:q} > {log:q} 2>&1"
 
 
 rule scenario:
@@ -158,8 +194,7 @@ rule tune:
 
 rule track:
     input:
-        code("experiment.py", "trackers", "fastpf.py", "model.py", "identify.py", "particle.py",
-             "measure.py", "evaluate.py"),
+        code("experiment.py", "trackers"),
         measurements="data/measurements.npz",
         tuning=lambda w: ["data/tuning.csv"] if tuned(w.variant) else [],
     output:
@@ -217,8 +252,7 @@ def loop_tuned(variant):
 
 rule closed:
     input:
-        code("experiment.py", "loop.py", "trackers", "fastpf.py", "model.py", "identify.py",
-             "particle.py", "measure.py", "evaluate.py"),
+        code("experiment.py", "loop.py", "trackers"),
         measurements="data/measurements.npz",
         tuning=lambda w: ["data/tuning.csv"] if loop_tuned(w.variant) else [],
     output:
@@ -275,8 +309,7 @@ LOOP_SWEEP_POINTS = [
 
 rule closed_sweep:
     input:
-        code("experiment.py", "loop.py", "trackers", "fastpf.py", "model.py", "identify.py",
-             "particle.py", "measure.py", "scenario.py", "evaluate.py", "metrics.py"),
+        code("experiment.py", "loop.py", "trackers", "measure.py", "scenario.py"),
     output:
         indicators="data/closed/sweeps/{sweep}/{point}_indicators.csv",
         ratios="data/closed/sweeps/{sweep}/{point}_ratios.csv",
@@ -306,7 +339,7 @@ rule tab1:
         open="data/main/tab1.csv",
         closed="data/closed/tab1.csv",
     output:
-        "data/tab1.csv",
+        report("data/tab1.csv", caption="captions/tab1.rst", category="Tab. 1"),
     log:
         "logs/tab1.log",
     conda:
@@ -344,8 +377,7 @@ for _fault in FAULTS:
 
 rule sweep_track:
     input:
-        code("experiment.py", "trackers", "fastpf.py", "model.py", "identify.py", "particle.py", "measure.py",
-             "scenario.py", "evaluate.py"),
+        code("experiment.py", "trackers"),
     output:
         "data/sweeps/tracks/{key}.npz",
     wildcard_constraints:
@@ -470,7 +502,9 @@ rule fig4:
         code("plots.py", "scenario.py"),
         data="data/fig4.npz",
     output:
-        png="figures/fig4_tracking_error.png",
+        png=report(
+            "figures/fig4_tracking_error.png", caption="captions/fig4.rst", category="Figures"
+        ),
         svg="figures/fig4_tracking_error.svg",
     params:
         cfg=sections("scenario", "metrics", "figures"),
@@ -506,7 +540,9 @@ rule fig3:
         code("scenario.py", "plots.py"),
         scenario="data/scenario.csv",
     output:
-        png="figures/fig3_trajectory.png",
+        png=report(
+            "figures/fig3_trajectory.png", caption="captions/fig3.rst", category="Figures"
+        ),
         svg="figures/fig3_trajectory.svg",
     params:
         cfg=sections("scenario", "figures"),
@@ -523,8 +559,7 @@ rule fig3:
 
 rule report:
     input:
-        code("report.py", "scenario.py", "evaluate.py", "experiment.py", "plots.py", "speed.py",
-             "trackers", "loop.py", "loop_plots.py"),
+        code("report.py", "notebooks/report.py"),
         notebook=str(BASE / "notebooks" / "report.py"),
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         scenario="data/scenario.csv",
@@ -540,7 +575,7 @@ rule report:
         measurements="data/measurements.npz",
         tracks=expand("data/tracks/{variant}.npz", variant=VARIANTS),
     output:
-        html="report/report.html",
+        html=report("report/report.html", caption="captions/report.rst", category="Report"),
         ipynb="report/report.ipynb",
     params:
         cfg=aptrack_config.config_hash(CFG),

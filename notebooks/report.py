@@ -256,7 +256,7 @@ display(
             {
                 **r,
                 "mean [95% CI]": report.with_ci(
-                    *map(float, (r["mean"], r["ci_low"], r["ci_high"])), 3
+                    *map(float, (r["mean"], r["ci_low"], r["ci_high"]))
                 ),
             }
             for r in summary
@@ -271,7 +271,7 @@ display(
             {
                 **r,
                 "ratio [95% CI]": report.with_ci(
-                    *map(float, (r["ratio"], r["ci_low"], r["ci_high"])), 3
+                    *map(float, (r["ratio"], r["ci_low"], r["ci_high"]))
                 ),
             }
             for r in ratios
@@ -293,7 +293,15 @@ display(
 tuning = report.read_csv("data/tuning.csv")
 display(
     report.table(
-        [r for r in tuning if r["chosen"] == "1"],
+        [
+            {
+                **r,
+                "value": f"{float(r['value']):g}",
+                "rmse_mrad": report.fmt(float(r["rmse_mrad"])),
+            }
+            for r in tuning
+            if r["chosen"] == "1"
+        ],
         {"variant": "variant", "option": "option", "value": "chosen value",
          "rmse_mrad": "mean RMSE / mrad"},
         caption=f"Each tuned variant's chosen setting (tuning.grids; every point in "

@@ -63,17 +63,9 @@ def outputs(workdir):
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    """One pipeline run on the tiny config, shared by the checks below."""
-    from conftest import CONFIG, tiny_config
-
-    workdir = tmp_path_factory.mktemp("pipeline")
-    cfg = tiny_config(yaml.safe_load(CONFIG.read_text()))
-    configfile = workdir / "tiny.yaml"
-    configfile.write_text(yaml.safe_dump(cfg, sort_keys=False))
-    res = snakemake(workdir, configfile)
-    assert res.returncode == 0, res.stdout + res.stderr
-    return workdir, configfile, cfg
+def built(tiny_build):
+    """One pipeline run on the tiny config (conftest's, shared with the browser test)."""
+    return tiny_build
 
 
 def test_report_contains_fig3(built):
@@ -280,6 +272,7 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     build()
     edit("particle.py")
     assert planned() == {
+        "compile",
         "tune",
         "track",
         "metrics",
@@ -388,7 +381,8 @@ def test_snakemakes_own_configfile_merges_over_the_default(tmp_path, default_con
     same.write_text((REPO / "config" / "config.yaml").read_text())
     res = smk("--configfile", str(same), "-n")
     assert res.returncode == 0, res.stderr
-    assert set(re.findall(r"^rule (\w+):", res.stdout, flags=re.M)) - {"all"} == EVERYTHING
+    planned = set(re.findall(r"^rule (\w+):", res.stdout, flags=re.M)) - {"all"}
+    assert planned == EVERYTHING | {"compile"}  # a fresh directory: the kernels' warm-up too
     # A partial file changes only what it names; the jobs get both files, merged in order.
     partial = tmp_path / "partial.yaml"
     partial.write_text("monte_carlo: {runs: 3}\n")

@@ -17,6 +17,14 @@ from pathlib import Path
 from . import config as config_mod
 from .store import atomic_path
 
+#: The long stages run their Monte Carlo runs in this many batches, logging a line after each
+#: (the numbers are those of one batch: each run keeps its own seed).
+PROGRESS_CHUNKS = 10
+
+
+def _progress(line: str) -> None:
+    print(line, flush=True)
+
 
 def _cmd_validate(args: argparse.Namespace, cfg: dict) -> None:
     print(f"{args.config}: valid (sha256 {config_mod.config_hash(cfg)[:12]})")
@@ -56,7 +64,9 @@ def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
 
     data = store.load_npz(args.measurements)
     start = time.process_time()
-    method, res = experiment.run_variant(cfg, args.variant, data["z"], args.tuning)
+    method, res = experiment.run_variant(
+        cfg, args.variant, data["z"], args.tuning, chunks=PROGRESS_CHUNKS, progress=_progress
+    )
     cpu = time.process_time() - start
     out = {"predicted": res.predicted, "filtered": res.filtered.astype(np.float32)}
     if res.params is not None:
@@ -142,7 +152,9 @@ def _cmd_sweep_track(args: argparse.Namespace, cfg: dict) -> None:
         raise SystemExit("aptrack sweep-track: give --sweep and --point, or --fault")
     from . import experiment
 
-    _, res = experiment.run_variant(pcfg, args.variant, data["z"])
+    _, res = experiment.run_variant(
+        pcfg, args.variant, data["z"], chunks=PROGRESS_CHUNKS, progress=_progress
+    )
     with atomic_path(args.out) as tmp:
         store.save_npz(tmp, predicted=res.predicted)
 
@@ -218,7 +230,7 @@ def _cmd_collect(args: argparse.Namespace, cfg: dict) -> None:
         rows = [{"sweep": "main", "point": 0, "setting": "{}", **r} for r in store.read_csv(main)]
         for path in parts:
             rows += store.read_csv(path)
-        # One column per swept setting (DESIGN.md), blank where a row does not override it.
+        # One column per swept setting, blank where a row does not override it.
         keys = sorted({k for r in rows for k in json.loads(r["setting"])})
         for r in rows:
             setting = json.loads(r["setting"])
@@ -338,6 +350,33 @@ def _cmd_fig3(args: argparse.Namespace, cfg: dict) -> None:
     _save_figure(plots.fig3_trajectory(scn), args.out, cfg)
 
 
+def _cmd_compile(args: argparse.Namespace, cfg: dict) -> None:
+    """Compile the numba kernels into their cache with one small run of each path.
+
+    The pipeline runs this once before the stages that use the kernels, so that parallel jobs
+    (a cluster's first wave) load the cache instead of each compiling the same code at once.
+    """
+    import time
+
+    import numpy as np
+
+    from . import trackers
+
+    start = time.perf_counter()
+    h, z = 0.02, 1e-3 * np.sin(np.linspace(0.0, 1.0, 40))[None].repeat(2, 0)
+    for likelihood in trackers.LIKELIHOODS:
+        opts = {"n_particles": 16, "likelihood": likelihood}
+        trackers.track(z, h, "rls_pf", seed=0, **opts)  # the whole-series kernel
+        pf = trackers.make("rls_pf", h, runs=2, seed=0, **opts)  # the per-step kernels
+        pf.update(z[:, 0])
+        for k in range(1, 5):
+            pf.predict()
+            pf.update(z[:, k])
+    with atomic_path(args.out) as tmp:  # a fixed marker: the data stay byte-identical
+        tmp.write_text("module,state\naptrack.fastpf,compiled into numba's cache\n")
+    print(f"compiled (or loaded) the kernels in {time.perf_counter() - start:.1f} s")
+
+
 def _cmd_report(args: argparse.Namespace, cfg: dict) -> None:
     from . import report
 
@@ -370,6 +409,7 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
     "report": (_cmd_report, "execute the report notebook into self-contained HTML"),
+    "compile": (_cmd_compile, "compile the numba kernels into their cache (before parallel jobs)"),
 }
 
 
@@ -378,6 +418,7 @@ _PNG = {"required": True, "help": "PNG to write (the SVG goes beside it)"}
 #: Each subcommand's arguments besides --config: (flag, argparse keywords).
 ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
     "validate": [],
+    "compile": [("--out", {**_REQ, "help": "marker file to write when done"})],
     "schema": [("--out", {"help": "file to write (default: config/trackers.schema.yaml)"})],
     "scenario": [("--out", {**_REQ, "help": "CSV to write"})],
     "measure": [
