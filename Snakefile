@@ -394,7 +394,7 @@ rule fig3:
 rule report:
     input:
         code("report.py", "scenario.py", "evaluate.py", "experiment.py", "plots.py", "speed.py",
-             "trackers"),
+             "trackers", "realmotion.py", "trajectory.py"),
         notebook=str(BASE / "notebooks" / "report.py"),
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         scenario="data/scenario.csv",
@@ -406,6 +406,7 @@ rule report:
         runs="data/indicators_runs.npz",
         measurements="data/measurements.npz",
         tracks=expand("data/tracks/{variant}.npz", variant=VARIANTS),
+        real_motion=lambda w: REAL_MOTION,
     output:
         html="report/report.html",
         ipynb="report/report.ipynb",
@@ -420,3 +421,195 @@ rule report:
     shell:
         "python -m aptrack report --notebook {input.notebook:q}"
         " --out {output.html:q} --ipynb {output.ipynb:q} > {log:q} 2>&1"
+
+
+# ----------------------------------------------------------------------------- real motion
+# Every trajectory of the config's `trajectories` section, open loop: sampled at the frame rate,
+# measured by the paper's sensor on its own noise stream (seed and name), tracked by every
+# `real_motion.variants` variant, scored into its own Tab. 1 and error figure. Each job's `cfg`
+# param holds only its trajectory's entry and the sections it reads, so changing or adding a
+# trajectory reruns its jobs (and the tables that gather them), never another's.
+
+from aptrack import realmotion
+
+TRAJECTORIES = list(CFG.get("trajectories") or {})
+RM_VARIANTS = list(CFG["real_motion"]["variants"]) if TRAJECTORIES else []
+# No trajectory: a pattern that matches no name, so the rules below never apply.
+RM_NAME = "|".join(TRAJECTORIES) or "(?!)"
+RM_VARIANT = "|".join(RM_VARIANTS) or "(?!)"
+RM_TRACK_CODE = code("realmotion.py", "experiment.py", "trackers", "fastpf.py", "model.py",
+                     "identify.py", "particle.py", "measure.py", "evaluate.py", "trajectory.py")
+
+
+def rm_sections(*keys, variant=None):
+    return lambda w: realmotion.sections(CFG, w.name, *keys, variant=variant)
+
+
+rule trajectory:
+    input:
+        code("realmotion.py", "trajectory.py", "scenario.py", "experiment.py", "evaluate.py"),
+    output:
+        "data/trajectories/{name}.npz",
+    wildcard_constraints:
+        name=RM_NAME,
+    params:
+        cfg=rm_sections(),
+    log:
+        "logs/trajectories/{name}.log",
+    benchmark:
+        "logs/benchmarks/trajectory_{name}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack trajectory --name {wildcards.name} --out {output:q} > {log:q} 2>&1"
+
+
+rule trajectory_measure:
+    input:
+        code("realmotion.py", "trajectory.py", "experiment.py", "evaluate.py"),
+        trajectory="data/trajectories/{name}.npz",
+    output:
+        "data/trajectories/{name}/measurements.npz",
+    wildcard_constraints:
+        name=RM_NAME,
+    params:
+        cfg=rm_sections("seed", "measurement.meas_std_mrad", "real_motion.runs"),
+    log:
+        "logs/trajectories/{name}_measure.log",
+    benchmark:
+        "logs/benchmarks/trajectory_measure_{name}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack trajectory-measure --name {wildcards.name}"
+        " --trajectory {input.trajectory:q} --out {output:q} > {log:q} 2>&1"
+
+
+rule trajectory_track:
+    input:
+        RM_TRACK_CODE,
+        measurements="data/trajectories/{name}/measurements.npz",
+    output:
+        "data/trajectories/{name}/tracks/{variant}.npz",
+    wildcard_constraints:
+        name=RM_NAME,
+        variant=RM_VARIANT,
+    params:
+        cfg=lambda w: realmotion.sections(CFG, w.name, "seed", "trackers", variant=w.variant),
+    log:
+        "logs/trajectories/{name}_track_{variant}.log",
+    benchmark:
+        "logs/benchmarks/trajectory_track_{name}_{variant}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack trajectory-track --name {wildcards.name} --variant {wildcards.variant}"
+        " --measurements {input.measurements:q} --out {output:q} > {log:q} 2>&1"
+
+
+rule trajectory_metrics:
+    input:
+        code("realmotion.py", "trajectory.py", "experiment.py", "evaluate.py", "metrics.py",
+             "trackers"),
+        trajectory="data/trajectories/{name}.npz",
+        measurements="data/trajectories/{name}/measurements.npz",
+        tracks=expand("data/trajectories/{{name}}/tracks/{variant}.npz", variant=RM_VARIANTS),
+    output:
+        indicators="data/trajectories/{name}_indicators.csv",
+        ratios="data/trajectories/{name}_ratios.csv",
+        diagnostics="data/trajectories/{name}_diagnostics.csv",
+        bands="data/trajectories/{name}/bands.npz",
+    wildcard_constraints:
+        name=RM_NAME,
+    params:
+        cfg=lambda w: realmotion.sections(
+            CFG, w.name, "seed", "metrics", "real_motion.variants", "trackers",
+            *(f"variants.{v}" for v in RM_VARIANTS),
+        ),
+        tracks=lambda w, input: " ".join(
+            f"{v}={p}" for v, p in zip(RM_VARIANTS, input.tracks, strict=True)
+        ),
+    log:
+        "logs/trajectories/{name}_metrics.log",
+    benchmark:
+        "logs/benchmarks/trajectory_metrics_{name}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack trajectory-metrics --name {wildcards.name}"
+        " --trajectory {input.trajectory:q} --measurements {input.measurements:q}"
+        " --tracks {params.tracks} --indicators {output.indicators:q}"
+        " --ratios {output.ratios:q} --diagnostics {output.diagnostics:q}"
+        " --bands {output.bands:q} > {log:q} 2>&1"
+
+
+rule trajectory_figure:
+    input:
+        code("realmotion.py", "plots_realmotion.py", "plots.py", "trajectory.py", "experiment.py",
+             "evaluate.py"),
+        trajectory="data/trajectories/{name}.npz",
+        bands="data/trajectories/{name}/bands.npz",
+    output:
+        png="figures/trajectories/{name}_error.png",
+        svg="figures/trajectories/{name}_error.svg",
+    wildcard_constraints:
+        name=RM_NAME,
+    params:
+        cfg=rm_sections("figures", "metrics.fov_mrad", "real_motion.variants"),
+    log:
+        "logs/trajectories/{name}_figure.log",
+    benchmark:
+        "logs/benchmarks/trajectory_figure_{name}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack trajectory-figure --name {wildcards.name}"
+        " --trajectory {input.trajectory:q} --bands {input.bands:q} --out {output.png:q}"
+        " > {log:q} 2>&1"
+
+
+rule trajectories_collect:
+    input:
+        code("realmotion.py", "trajectory.py", "experiment.py", "evaluate.py"),
+        trajectories=expand("data/trajectories/{name}.npz", name=TRAJECTORIES),
+        indicators=expand("data/trajectories/{name}_indicators.csv", name=TRAJECTORIES),
+        ratios=expand("data/trajectories/{name}_ratios.csv", name=TRAJECTORIES),
+        diagnostics=expand("data/trajectories/{name}_diagnostics.csv", name=TRAJECTORIES),
+    output:
+        indicators="data/trajectories/indicators.csv",
+        ratios="data/trajectories/ratios.csv",
+        diagnostics="data/trajectories/diagnostics.csv",
+        statistics="data/trajectories/statistics.csv",
+    params:
+        cfg=json.dumps(TRAJECTORIES),
+        trajectories=lambda w, input: " ".join(
+            f"{n}={p}" for n, p in zip(TRAJECTORIES, input.trajectories, strict=True)
+        ),
+    log:
+        "logs/trajectories/collect.log",
+    benchmark:
+        "logs/benchmarks/trajectories_collect.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack trajectories-collect --trajectories {params.trajectories}"
+        " --indicators {input.indicators:q} --ratios {input.ratios:q}"
+        " --diagnostics {input.diagnostics:q} --indicators-out {output.indicators:q}"
+        " --ratios-out {output.ratios:q} --diagnostics-out {output.diagnostics:q}"
+        " --statistics-out {output.statistics:q} > {log:q} 2>&1"
+
+
+# The report's real-motion inputs (its input list names this).
+REAL_MOTION = (
+    [
+        "data/trajectories/indicators.csv",
+        "data/trajectories/ratios.csv",
+        "data/trajectories/diagnostics.csv",
+        "data/trajectories/statistics.csv",
+        *expand("data/trajectories/{name}.npz", name=TRAJECTORIES),
+        *expand("data/trajectories/{name}/measurements.npz", name=TRAJECTORIES),
+        *expand("figures/trajectories/{name}_error.png", name=TRAJECTORIES),
+    ]
+    if TRAJECTORIES
+    else []
+)

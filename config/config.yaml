@@ -135,5 +135,29 @@ faults:  # measurement-fault scenarios (issue 6): each sets measurement.faults (
     outliers: {outliers: {fraction: 0.01, sigma_multiple: 50.0}}  # 1% of frames a false centroid 50 sigma (10 mrad, three FOVs) away on each axis with random signs: a glint no Gaussian likelihood can explain
     student_t: {student_t: {df: 3.0, match: std}}  # Student-t sensor noise with 3 degrees of freedom (the fewest whole degrees with a finite variance: the heaviest such tails), matched to the Gaussian's std (not its scale parameter), so the noise power is unchanged and only its tails grow: the Kalman filters' assumed variance stays right and any loss is the tails'
 
+trajectories:  # real motion as a ground terminal sees it (aptrack.trajectory.load: one entry per name, its source and that source's keys); each runs the real_motion trackers open loop with its own Tab. 1
+  paper:  # the paper's path on the wall, the reference the real trajectories are read against
+    source: wall  # eq. (14)-(15) from the scenario section above, angles bit for bit
+  belevingsvlucht:  # an airliner's sightseeing flight over the Netherlands, recorded by ADS-B (the traffic package's featured sample)
+    source: adsb  # recorded ADS-B fixes, fitted in the station's east-north-up frame and converted to angles
+    sample: featured/belevingsvlucht  # the sample's path in the traffic package, without .json.gz
+    station: [52.4603, 5.5272, -4.0]  # ground terminal at Lelystad airport (latitude deg, longitude deg, altitude m), the flight's base, so the aircraft passes near and far
+    window_s: [5550, 120]  # start s from the first fix and duration s: the paper's 120 s, where the flight turns close to the station (the window rule in aptrack.realmotion.window_scan)
+  aircraft_carrier:  # carrier aircraft circling off San Diego (the traffic package's military sample)
+    source: adsb  # recorded ADS-B fixes, as above
+    sample: military/aircraft_carrier  # the sample's path in the traffic package
+    station: [32.6991, -117.2153, 8.0]  # ground terminal at Naval Air Station North Island (deg, deg, m), the aircraft's home field
+    window_s: [10830, 120]  # start s and duration s: 120 s, as the paper's run, over a steady turn far from the station (the window rule in aptrack.realmotion.window_scan)
+  cbers2:  # a low-Earth-orbit satellite (CBERS 2, 28057 in sgp4's verification file) passing near the zenith
+    source: tle  # propagated from its two-line elements by skyfield at the frame rate, geometric angles
+    catalog: 28057  # CBERS 2's catalogue number in sgp4's shipped verification TLEs (no download)
+    station: [-22.6847, -44.9845, 570.0]  # ground terminal at Cachoeira Paulista, Brazil (deg, deg, m), the CBERS ground station, under the satellite's track
+    min_elevation_deg: 10  # the part of the pass above 10 deg, where a ground terminal's line of sight clears terrain and the thickest air
+    pass: 0  # the first pass after the epoch rising through min_elevation_deg: near the zenith from this station, through the azimuth keyhole
+
+real_motion:  # the open-loop study of the trajectories above
+  runs: 30  # paired measurement-noise realisations per trajectory (measurement.meas_std_mrad), every tracker on the same ones: the fewest for a t interval near its normal limit; each trajectory draws its own from the seed and its name, so adding one changes no other
+  variants: [rls_pf, kalman, rls_kf, rls_pf_plain, rls_pf_fixed]  # the variants run on every trajectory: the paper's two, the identification inside a Kalman filter, the PF without its robustness steps and the PF without identification (the tuned Kalman is tuned on the paper's path, so it is left out)
+
 figures:
   dpi: 150  # resolution of the PNG figures (the SVGs are vector)

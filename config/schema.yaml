@@ -3,6 +3,7 @@ description: aptrack configuration (config/config.yaml). Non-finite numbers are 
 type: object
 additionalProperties: false
 required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, metrics, sweeps, faults, figures]
+# trajectories and real_motion are optional: a config without them runs the paper's experiment only
 $defs:
   pair:
     type: array
@@ -48,6 +49,82 @@ $defs:
         properties:
           df: {$ref: "#/$defs/positive"}
           match: {enum: [std, scale]}
+  station:
+    description: "[latitude deg, longitude deg, altitude m] of the ground terminal"
+    type: array
+    prefixItems: [{type: number, minimum: -90, maximum: 90}, {type: number, minimum: -180, maximum: 360}, {type: number}]
+    minItems: 3
+    maxItems: 3
+  window:
+    description: "[start s from the first fix, duration s]"
+    type: array
+    prefixItems: [{type: number, minimum: 0}, {type: number, exclusiveMinimum: 0}]
+    minItems: 2
+    maxItems: 2
+  trajectory:
+    description: one entry of the trajectories section (aptrack.trajectory.load); what needs the data (a window inside the recording, a pass that exists) is checked when the trajectory is loaded
+    type: object
+    required: [source]
+    properties:
+      source: {enum: [wall, adsb, tle, csv]}
+    allOf:
+      - if: {properties: {source: {const: wall}}}
+        then:
+          additionalProperties: false
+          properties:
+            source: {}
+            scenario: {type: object}
+      - if: {properties: {source: {const: adsb}}}
+        then:
+          additionalProperties: false
+          required: [sample, station]
+          properties:
+            source: {}
+            sample: {type: string, minLength: 1}
+            flight: {type: [string, integer]}
+            station: {$ref: "#/$defs/station"}
+            window_s: {$ref: "#/$defs/window"}
+            interpolation: {enum: [quintic_smoothing, quintic_interp]}
+            residual_m:
+              oneOf:
+                - {$ref: "#/$defs/positive"}
+                - {type: array, items: {$ref: "#/$defs/positive"}, minItems: 3, maxItems: 3}
+            max_gap_s: {$ref: "#/$defs/positive"}
+            outlier_m: {$ref: "#/$defs/positive"}
+      - if: {properties: {source: {const: tle}}}
+        then:
+          additionalProperties: false
+          required: [station]
+          properties:
+            source: {}
+            catalog: {type: integer, minimum: 1}
+            lines:
+              oneOf:
+                - {type: string}
+                - {type: array, items: {type: string}, minItems: 2, maxItems: 2}
+            station: {$ref: "#/$defs/station"}
+            min_elevation_deg: {type: number, minimum: -90, maximum: 90}
+            pass:
+              oneOf:
+                - {type: integer, minimum: 0}
+                - {const: highest}
+            search_days: {$ref: "#/$defs/positive"}
+      - if: {properties: {source: {const: csv}}}
+        then:
+          additionalProperties: false
+          required: [path]
+          properties:
+            source: {}
+            path: {type: string, minLength: 1}
+            station: {$ref: "#/$defs/station"}
+            window_s: {$ref: "#/$defs/window"}
+            interpolation: {enum: [quintic_smoothing, quintic_interp]}
+            residual_m:
+              oneOf:
+                - {$ref: "#/$defs/positive"}
+                - {type: array, items: {$ref: "#/$defs/positive"}, minItems: 3, maxItems: 3}
+            max_gap_s: {$ref: "#/$defs/positive"}
+            outlier_m: {$ref: "#/$defs/positive"}
   segment:
     type: object
     required: [kind, duration_s]
@@ -213,6 +290,22 @@ properties:
         minProperties: 1
         propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
         additionalProperties: {$ref: "#/$defs/faults"}
+  trajectories:
+    description: named trajectories (aptrack.trajectory.load), each run open loop by every real_motion variant
+    type: object
+    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+    additionalProperties: {$ref: "#/$defs/trajectory"}
+  real_motion:
+    type: object
+    additionalProperties: false
+    required: [runs, variants]
+    properties:
+      runs: {type: integer, minimum: 2, maximum: 100000}
+      variants:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string}
   figures:
     type: object
     additionalProperties: false

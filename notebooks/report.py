@@ -24,7 +24,7 @@
 import numpy as np
 from IPython.display import Image, Markdown, display
 
-from aptrack import config, evaluate, plots, report, scenario, speed, store
+from aptrack import config, evaluate, plots, realmotion, report, scenario, speed, store
 
 CONFIG_PATH = report.config_path()
 cfg = config.load(CONFIG_PATH)
@@ -283,6 +283,69 @@ display(
 display(Markdown(report.fault_text(all_ratios, all_summary, cfg, AXIS)))
 
 # %% [markdown]
+# ## Real motion
+# The paper's path is a spot on a wall. A laser terminal on the ground points at aircraft and
+# satellites: each trajectory of the config's `trajectories` section (`aptrack.trajectory`) is
+# measured by the same sensor (white noise of `measurement.meas_std_mrad` per axis, on
+# `real_motion.runs` paired runs of its own noise stream) and tracked open loop by every
+# `real_motion.variants` tracker, scored exactly as Tab. 1. Aircraft come from ADS-B recordings
+# (barometric altitude taken as the height above WGS-84 and geometric angles, no refraction:
+# both part of the recording's uncertainty, tens to hundreds of metres), fitted in the
+# station's east-north-up frame by a quintic smoothing spline (its jerk is not piecewise
+# constant, unlike a cubic spline's, which is the paper's own model class) and converted to
+# angles; satellites are propagated from their two-line elements. The sensor noise is per
+# gimbal axis, so near the zenith the azimuth noise is not inflated by 1/cos(elevation) as a
+# camera's would be, and the radial error weighs the azimuth error by cos(elevation).
+# A run *diverged* when its error went beyond ten FOVs after its first lock, or never locked.
+
+# %%
+rm = realmotion.results("data/trajectories")
+if rm is None:
+    display(Markdown("No trajectories in this config's `trajectories` section."))
+else:
+    rm_names = [r["trajectory"] for r in rm["statistics"]]
+    display(
+        report.table(
+            realmotion.source_rows("data/trajectories", rm_names),
+            ["trajectory", "source", "what", "sampling"],
+            caption="The trajectories: where each comes from",
+        )
+    )
+    rm_stats = realmotion.stats_table(rm["statistics"])
+    display(
+        report.table(
+            rm_stats,
+            list(rm_stats[0]),
+            caption="Angular rate (mrad/s) and acceleration (mrad/s^2) of each trajectory beside "
+            "the paper's path: on the sky (the line of sight's own motion) and per gimbal axis",
+        )
+    )
+
+# %%
+if rm is not None:
+    for name in rm_names:
+        rows = realmotion.tab1_table(rm["indicators"], name, AXIS)
+        display(
+            report.table(
+                rows,
+                ["tracker", *evaluate.INDICATORS],
+                caption=f"Tab. 1 on {name} ({AXIS} error, {FOV:g} mrad FOV, "
+                f"{cfg['real_motion']['runs']} paired runs, mean [95% CI]; mrad and s)",
+            )
+        )
+        display(Image(filename=f"figures/trajectories/{name}_error.png"))
+    display(
+        report.table(
+            rm["diagnostics"],
+            realmotion.DIAGNOSTIC_COLUMNS,
+            caption="Where runs left the FOV (medians over those runs; SI units): the motion "
+            "there, and the acceleration change within 1 s over sqrt(q x 1 s)",
+        )
+    )
+    display(Markdown(realmotion.verdict_text(rm["indicators"], rm["ratios"],
+                                             rm["diagnostics"], FOV, AXIS)))
+
+# %% [markdown]
 # ## Identification diagnostics
 
 # %%
@@ -311,6 +374,20 @@ display(
     )
 )
 display(Markdown(report.cost_text(costs, h)))
+if rm is not None:
+    rm_costs = speed.trajectory_costs(
+        cfg,
+        {n: store.load_npz(f"data/trajectories/{n}/measurements.npz")["z"] for n in rm_names},
+    )
+    display(
+        report.table(
+            [{**r, "ns_per_particle_step": f"{r['ns_per_particle_step']:.2f}"} for r in rm_costs],
+            {"trajectory": "trajectory", "steps": "steps", "series": "series (runs x axes)",
+             "ns_per_particle_step": "ns per particle-step"},
+            caption="The PF (rls_pf) batched on each trajectory's own measurements: the "
+            "frames around its largest change of rate (goal: at most 10 ns per particle-step)",
+        )
+    )
 
 # %% [markdown]
 # ## What was hard

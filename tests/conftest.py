@@ -53,6 +53,9 @@ def tiny_config(base: dict) -> dict:
     }
     # The default blackout (100 s) is beyond the 12 s run: the same 2 s gap, half-way through.
     cfg["faults"]["scenarios"]["blackout"] = {"blackout": {"start_s": 6.0, "duration_s": 2.0}}
+    # Real motion on the paper's (tiny) path alone: every stage, none of the recorded data's cost.
+    cfg["trajectories"] = {"paper": {"source": "wall"}}
+    cfg["real_motion"] = {**cfg["real_motion"], "runs": 2}
     return cfg
 
 

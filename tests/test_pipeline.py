@@ -199,7 +199,7 @@ def test_figure_setting_reruns_only_figures_and_report(built, tmp_path):
     changed = {**cfg, "figures": {**cfg["figures"], "dpi": cfg["figures"]["dpi"] + 1}}
     other = tmp_path / "dpi.yaml"
     other.write_text(yaml.safe_dump(changed, sort_keys=False))
-    assert planned_rules(workdir, other) == {"fig3", "fig4", "report"}
+    assert planned_rules(workdir, other) == {"fig3", "fig4", "trajectory_figure", "report"}
 
 
 def test_scenario_setting_reruns_downstream(built, tmp_path):
@@ -210,6 +210,14 @@ def test_scenario_setting_reruns_downstream(built, tmp_path):
     assert planned_rules(workdir, other) == EVERYTHING
 
 
+REAL_MOTION = {
+    "trajectory",
+    "trajectory_measure",
+    "trajectory_track",
+    "trajectory_metrics",
+    "trajectory_figure",
+    "trajectories_collect",
+}
 EVERYTHING = {
     "scenario",
     "measure",
@@ -223,6 +231,7 @@ EVERYTHING = {
     "fig3",
     "fig4",
     "report",
+    *REAL_MOTION,
 }
 
 
@@ -257,7 +266,7 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     assert planned() == set()
 
     edit("plots.py")
-    assert planned() == {"fig3", "fig4", "report"}
+    assert planned() == {"fig3", "fig4", "trajectory_figure", "report"}
     build()
     edit("particle.py")
     assert planned() == {
@@ -270,6 +279,7 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
         "collect",
         "fig4",
         "report",
+        *(REAL_MOTION - {"trajectory", "trajectory_measure"}),
     }
     build()
     edit("scenario.py")

@@ -259,6 +259,88 @@ def _cmd_report(args: argparse.Namespace, cfg: dict) -> None:
     report.render(args.notebook, args.out, config_path=args.config, ipynb=args.ipynb)
 
 
+def _cmd_trajectory(args: argparse.Namespace, cfg: dict) -> None:
+    from . import realmotion, store
+
+    data = realmotion.build(cfg, args.name)
+    with atomic_path(args.out) as tmp:
+        store.save_npz(tmp, **data)
+
+
+def _cmd_trajectory_measure(args: argparse.Namespace, cfg: dict) -> None:
+    from . import realmotion, store
+
+    data = store.load_npz(args.trajectory)
+    with atomic_path(args.out) as tmp:
+        store.save_npz(tmp, **realmotion.measurements(data, cfg, args.name))
+
+
+def _cmd_trajectory_track(args: argparse.Namespace, cfg: dict) -> None:
+    import time
+
+    from . import realmotion, store
+
+    z = store.load_npz(args.measurements)["z"]
+    start = time.process_time()
+    out = realmotion.track(cfg, args.variant, z)
+    cpu = time.process_time() - start
+    with atomic_path(args.out) as tmp:
+        store.save_npz(tmp, **out)
+    # Timings go to the log, never into data/.
+    print(f"{args.name} / {args.variant}: {z.shape[0]} runs x {z.shape[1]} axes x "
+          f"{z.shape[-1]} steps, {cpu:.2f} s CPU")
+
+
+def _cmd_trajectory_metrics(args: argparse.Namespace, cfg: dict) -> None:
+    from . import realmotion, store
+
+    tracks = {k: store.load_npz(p) for k, p in (s.split("=", 1) for s in args.tracks)}
+    res = realmotion.metrics(
+        cfg, args.name, store.load_npz(args.trajectory), store.load_npz(args.measurements), tracks
+    )
+    outputs = {
+        args.indicators: lambda p: store.save_csv(p, res["indicators"]),
+        args.ratios: lambda p: store.save_csv(p, res["ratios"]),
+        args.diagnostics: lambda p: store.save_csv(
+            p, res["diagnostics"], realmotion.DIAGNOSTIC_COLUMNS
+        ),
+        args.bands: lambda p: store.save_npz(p, **res["bands"]),
+    }
+    for path, write in outputs.items():
+        with atomic_path(path) as tmp:
+            write(tmp)
+
+
+def _cmd_trajectory_figure(args: argparse.Namespace, cfg: dict) -> None:
+    from . import plots_realmotion, realmotion, store
+
+    stats = realmotion.statistics(store.load_npz(args.trajectory))
+    fig = plots_realmotion.error_figure(
+        store.load_npz(args.bands), realmotion.variants(cfg),
+        cfg["metrics"]["fov_mrad"] * 1e-3, args.name, stats,
+    )  # fmt: skip
+    _save_figure(fig, args.out, cfg)
+
+
+def _cmd_trajectories_collect(args: argparse.Namespace, cfg: dict) -> None:
+    from . import realmotion, store
+
+    for parts, out in (
+        (args.indicators, args.indicators_out),
+        (args.ratios, args.ratios_out),
+        (args.diagnostics, args.diagnostics_out),
+    ):
+        rows = [r for path in parts for r in store.read_csv(path)]
+        with atomic_path(out) as tmp:
+            store.save_csv(tmp, rows, [*rows[0].keys()] if rows else ["trajectory"])
+    stats = [
+        realmotion.statistics_row(n, store.load_npz(p))
+        for n, p in (s.split("=", 1) for s in args.trajectories)
+    ]
+    with atomic_path(args.statistics_out) as tmp:
+        store.save_csv(tmp, stats, list(dict.fromkeys(k for r in stats for k in r)))
+
+
 def _cmd_schema(args: argparse.Namespace, cfg: dict | None) -> None:
     path = Path(args.out) if args.out else config_mod.TRACKERS_SCHEMA
     with atomic_path(path) as tmp:
@@ -281,6 +363,12 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
     "report": (_cmd_report, "execute the report notebook into self-contained HTML"),
+    "trajectory": (_cmd_trajectory, "sample one trajectory of the config at the frame rate"),
+    "trajectory-measure": (_cmd_trajectory_measure, "a trajectory's paired sensor-noise runs"),
+    "trajectory-track": (_cmd_trajectory_track, "one tracker variant on a trajectory's runs"),
+    "trajectory-metrics": (_cmd_trajectory_metrics, "a trajectory's Tab. 1, ratios, diagnosis"),
+    "trajectory-figure": (_cmd_trajectory_figure, "a trajectory's tracking-error figure"),
+    "trajectories-collect": (_cmd_trajectories_collect, "every trajectory's tables in one each"),
 }
 
 
@@ -348,6 +436,47 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--notebook", {**_REQ, "help": "jupytext percent notebook"}),
         ("--out", {**_REQ, "help": "HTML to write"}),
         ("--ipynb", {"help": "also keep the executed notebook here"}),
+    ],
+    "trajectory": [
+        ("--name", {**_REQ, "help": "a key of the config's trajectories"}),
+        ("--out", {**_REQ, "help": "trajectory .npz to write"}),
+    ],
+    "trajectory-measure": [
+        ("--name", {**_REQ, "help": "the trajectory's name (its noise stream)"}),
+        ("--trajectory", {**_REQ, "help": "trajectory .npz"}),
+        ("--out", {**_REQ, "help": "measurements .npz to write"}),
+    ],
+    "trajectory-track": [
+        ("--name", {**_REQ, "help": "the trajectory's name (for the log)"}),
+        ("--variant", {**_REQ, "help": "a variant of real_motion.variants"}),
+        ("--measurements", {**_REQ, "help": "measurements .npz"}),
+        ("--out", {**_REQ, "help": "track .npz to write"}),
+    ],
+    "trajectory-metrics": [
+        ("--name", {**_REQ, "help": "the trajectory's name"}),
+        ("--trajectory", {**_REQ, "help": "trajectory .npz"}),
+        ("--measurements", {**_REQ, "help": "measurements .npz"}),
+        ("--tracks", {**_REQ, "nargs": "+", "help": "VARIANT=PATH pairs"}),
+        ("--indicators", {**_REQ, "help": "Tab. 1 CSV to write (every tracker, axis)"}),
+        ("--ratios", {**_REQ, "help": "paired-ratio CSV to write"}),
+        ("--diagnostics", {**_REQ, "help": "divergence diagnosis CSV to write"}),
+        ("--bands", {**_REQ, "help": "error-band .npz to write"}),
+    ],
+    "trajectory-figure": [
+        ("--name", {**_REQ, "help": "the trajectory's name"}),
+        ("--trajectory", {**_REQ, "help": "trajectory .npz"}),
+        ("--bands", {**_REQ, "help": "error-band .npz"}),
+        ("--out", _PNG),
+    ],
+    "trajectories-collect": [
+        ("--trajectories", {"nargs": "*", "default": [], "help": "NAME=PATH trajectory files"}),
+        ("--indicators", {"nargs": "*", "default": []}),
+        ("--ratios", {"nargs": "*", "default": []}),
+        ("--diagnostics", {"nargs": "*", "default": []}),
+        ("--indicators-out", {**_REQ, "help": "combined Tab. 1 CSV to write"}),
+        ("--ratios-out", {**_REQ, "help": "combined ratio CSV to write"}),
+        ("--diagnostics-out", {**_REQ, "help": "combined diagnosis CSV to write"}),
+        ("--statistics-out", {**_REQ, "help": "the trajectories' statistics CSV to write"}),
     ],
 }
 

@@ -174,6 +174,7 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
     if cfg.get("_sweep_point") is None:
         _check_sweeps(cfg)
         _check_faults(cfg)
+        _check_trajectories(cfg)
     if round(steps) > 10**8:
         raise ConfigError("scenario.h", f"duration_s / h = {steps:g} samples is beyond 1e8")
 
@@ -266,6 +267,24 @@ def _check_faults(cfg: Mapping[str, Any]) -> None:
                 raise ConfigError(f"faults.ratios[{i}]", f"{name!r} is not in faults.variants")
     for name, faults in cfg["faults"]["scenarios"].items():
         _check_fault_models(cfg, f"faults.scenarios.{name}", faults)
+
+
+def _check_trajectories(cfg: Mapping[str, Any]) -> None:
+    """The trajectories' cheap checks (no data loaded) and the real-motion study's variants."""
+    entries = cfg.get("trajectories") or {}
+    if entries and "real_motion" not in cfg:
+        raise ConfigError("real_motion", "required key is missing (the trajectories need it)")
+    for i, name in enumerate((cfg.get("real_motion") or {}).get("variants", [])):
+        where = f"real_motion.variants[{i}]"
+        if name not in cfg["variants"]:
+            raise ConfigError(where, f"{name!r} is not a defined variant")
+        if cfg["variants"][name].get("process_noise") == "tuned":
+            raise ConfigError(where, f"{name!r} is tuned on the paper's path, not available here")
+    if entries:
+        from . import trajectory
+
+        for name, spec in entries.items():
+            trajectory.check(spec, name)
 
 
 def apply_overrides(cfg: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict:

@@ -90,3 +90,60 @@ def cost_table(
          "realtime_factor": single / h}
     )
     return rows
+
+
+def trajectory_costs(
+    cfg: Mapping[str, Any],
+    series: Mapping[str, np.ndarray],
+    *,
+    steps: int = 3000,
+    runs: int = 10,
+    variant: str = "rls_pf",
+) -> list[dict[str, Any]]:
+    """The PF's batched cost per particle-step on each trajectory's own measurements.
+
+    Parameters
+    ----------
+    cfg
+        The config (the variant's options, ``scenario.h``).
+    series
+        ``{trajectory: (R, 2, T) measurements}``.
+    steps, runs
+        The part timed: the first ``runs`` runs, both axes, over the ``steps`` frames centred on
+        the frame of the largest change of the measured rate (the hardest stretch, where
+        rescues and re-initialisations, if any, happen).
+
+    Returns
+    -------
+    list of dict
+        One row per trajectory: ``trajectory``, ``steps``, ``series``, ``ns_per_particle_step``.
+    """
+    from .experiment import variant_spec
+
+    method, params = variant_spec(cfg, variant)
+    h = float(cfg["scenario"]["h"])
+    n = int(params["n_particles"])
+    rows = []
+    for name, z in series.items():
+        z = np.asarray(z)
+        T = z.shape[-1]
+        k = min(steps, T)
+        mid = np.nanmean(z[:runs], axis=(0, 1))
+        rate = np.convolve(np.gradient(mid, h), np.ones(50) / 50, mode="same")
+        centre = int(np.argmax(np.abs(np.gradient(rate, h))))
+        lo = int(min(max(centre - k // 2, 0), T - k))
+        part = np.ascontiguousarray(z[:runs, :, lo : lo + k])
+        trackers.track(part[..., :20], h, method, seed=0, **params)  # compiled before timing
+        t0 = time.perf_counter()
+        trackers.track(part, h, method, seed=0, **params)
+        dt = time.perf_counter() - t0
+        series_steps = part.shape[0] * part.shape[1] * k
+        rows.append(
+            {
+                "trajectory": name,
+                "steps": k,
+                "series": part.shape[0] * part.shape[1],
+                "ns_per_particle_step": dt / (series_steps * n) * 1e9,
+            }
+        )
+    return rows

@@ -184,6 +184,67 @@ def load(spec: Mapping[str, Any], h: float, name: str | None = None) -> Trajecto
     return {"wall": _wall, "adsb": _adsb, "tle": _tle, "csv": _csv_source}[kind](opts, h, where)
 
 
+def check(spec: Mapping[str, Any], name: str | None = None) -> None:
+    """What can be checked of an entry without loading its data: a cheap check at config load.
+
+    The source and its keys, a station's shape, the sample's name among the shipped samples and
+    the catalogue number among the verification TLEs (each a directory listing or a small file).
+    What needs the data (the window inside the recording, the flight in a sample holding several,
+    a pass within the search span, a CSV's columns) is checked by :func:`load`.
+
+    Raises
+    ------
+    ConfigError
+        On the first problem, as ``trajectories.<name>.<key>: <problem>``.
+    """
+    where = f"trajectories.{name if name is not None else '<entry>'}"
+    if not isinstance(spec, Mapping):
+        raise ConfigError(where, "must be a mapping with a 'source' key")
+    kind = spec.get("source")
+    if kind not in SOURCES:
+        raise ConfigError(
+            f"{where}.source",
+            f"{'unknown source ' + repr(kind) if kind is not None else 'required key is missing'}"
+            f" (one of {', '.join(SOURCES)})",
+        )
+    for key in spec:
+        if key not in _KEYS[kind]:
+            raise ConfigError(f"{where}.{key}", f"unknown key for source {kind!r}")
+    opts = {**{k: v for k, v in _DEFAULTS.items() if k in _KEYS[kind]}, **spec}
+    if kind in ("adsb", "tle") or opts.get("station") is not None:
+        _station(opts, where)
+    if kind == "adsb":
+        sample = _need(opts, "sample", where)
+        try:
+            names = samples()
+        except ModuleNotFoundError as err:
+            raise ConfigError(f"{where}.sample", str(err)) from None
+        if sample not in names:
+            close = difflib.get_close_matches(str(sample), names, n=4, cutoff=0.4)
+            hint = f"; did you mean {', '.join(close)}" if close else ""
+            raise ConfigError(
+                f"{where}.sample",
+                f"no sample {sample!r} among the {len(names)} shipped "
+                f"(e.g. featured/belevingsvlucht){hint}",
+            )
+    elif kind == "tle":
+        if (opts.get("catalog") is None) == (opts.get("lines") is None):
+            raise ConfigError(
+                f"{where}.catalog",
+                "give exactly one of catalog (a number in sgp4's verification file) or lines",
+            )
+        if opts.get("catalog") is not None:
+            tles = verification_tles()
+            if opts["catalog"] not in tles:
+                raise ConfigError(
+                    f"{where}.catalog",
+                    f"{opts['catalog']!r} is not in sgp4's verification file "
+                    f"({', '.join(f'{k:05d}' for k in sorted(tles))})",
+                )
+    elif kind == "csv":
+        _need(opts, "path", where)
+
+
 def _need(opts: Mapping[str, Any], key: str, where: str) -> Any:
     if opts.get(key) is None:
         raise ConfigError(f"{where}.{key}", "required key is missing")
