@@ -142,12 +142,12 @@ trajectories:  # real motion as a ground terminal sees it (aptrack.trajectory.lo
     source: adsb  # recorded ADS-B fixes, fitted in the station's east-north-up frame and converted to angles
     sample: featured/belevingsvlucht  # the sample's path in the traffic package, without .json.gz
     station: [52.4603, 5.5272, -4.0]  # ground terminal at Lelystad airport (latitude deg, longitude deg, altitude m), the flight's base, so the aircraft passes near and far
-    window_s: [5550, 120]  # start s from the first fix and duration s: the paper's 120 s, where the flight turns close to the station (the window rule in aptrack.realmotion.window_scan)
+    window_s: [5550, 120]  # start s from the first fix and duration s: the paper's 120 s, chosen among the recording's gap-free windows as a turn seen from a few km, harder than the paper's path but short of the near-overhead passes over the airfield (a tracker that fails there fails on geometry, not on flight)
   aircraft_carrier:  # carrier aircraft circling off San Diego (the traffic package's military sample)
     source: adsb  # recorded ADS-B fixes, as above
     sample: military/aircraft_carrier  # the sample's path in the traffic package
     station: [32.6991, -117.2153, 8.0]  # ground terminal at Naval Air Station North Island (deg, deg, m), the aircraft's home field
-    window_s: [10830, 120]  # start s and duration s: 120 s, as the paper's run, over a steady turn far from the station (the window rule in aptrack.realmotion.window_scan)
+    window_s: [10830, 120]  # start s and duration s: 120 s, as the paper's run, chosen as a steady turn several km from the station whose angular accelerations are of the paper's order: the control case, real motion as gentle as the wall's
   cbers2:  # a low-Earth-orbit satellite (CBERS 2, 28057 in sgp4's verification file) passing near the zenith
     source: tle  # propagated from its two-line elements by skyfield at the frame rate, geometric angles
     catalog: 28057  # CBERS 2's catalogue number in sgp4's shipped verification TLEs (no download)
