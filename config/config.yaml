@@ -154,6 +154,7 @@ trajectories:  # real motion as a ground terminal sees it (aptrack.trajectory.lo
     station: [-22.6847, -44.9845, 570.0]  # ground terminal at Cachoeira Paulista, Brazil (deg, deg, m), the CBERS ground station, under the satellite's track
     min_elevation_deg: 10  # the part of the pass above 10 deg, where a ground terminal's line of sight clears terrain and the thickest air
     pass: 0  # the first pass after the epoch rising through min_elevation_deg: near the zenith from this station, through the azimuth keyhole
+    window_s: [250, 120]  # [start s after the rise, duration s]: the 120 s around the culmination (about 311 s after the rise), the keyhole and the paper's run length, so that `make report` stays within minutes on two cores; config/large.yaml runs the whole pass
 
 real_motion:  # the open-loop study of the trajectories above
   runs: 30  # paired measurement-noise realisations per trajectory (measurement.meas_std_mrad), every tracker on the same ones: the fewest for a t interval near its normal limit; each trajectory draws its own from the seed and its name, so adding one changes no other

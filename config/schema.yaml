@@ -109,6 +109,10 @@ $defs:
                 - {type: integer, minimum: 0}
                 - {const: highest}
             search_days: {$ref: "#/$defs/positive"}
+            window_s:
+              oneOf:
+                - {type: "null"}
+                - {$ref: "#/$defs/window"}
       - if: {properties: {source: {const: csv}}}
         then:
           additionalProperties: false

@@ -204,8 +204,10 @@ def metrics(
     bands: dict[str, np.ndarray] = {"t": t}
     for v, err in errors.items():
         for axis, e in err.items():
-            with np.errstate(invalid="ignore"):
-                p05, med, p95 = np.nanpercentile(e, [5, 50, 95], axis=0)
+            # a diverged run's errors may be inf or NaN: they belong in the band's tails
+            p05, med, p95 = np.percentile(
+                np.nan_to_num(e, nan=np.inf), [5, 50, 95], axis=0, method="nearest"
+            )
             bands[f"{v}__{axis}__median"] = med
             bands[f"{v}__{axis}__p05"] = p05
             bands[f"{v}__{axis}__p95"] = p95
@@ -245,7 +247,8 @@ def diagnose(
     (the larger axis' acceleration change within a second over sqrt(q x 1 s), q the variant's
     process noise) and ``elevation`` (rad); for identifying variants ``a`` (1/s) and ``b``
     (rad/s^3) in use on the axis that accelerated more; the counters of re-initialisations and
-    collapse rescues summed over runs. Also the trajectory's own ``accel_change_q_max``.
+    collapse rescues summed over runs. Also the trajectory's own ``accel_change_q_max`` and
+    ``jerk_max`` (the larger axis' largest |third derivative|, rad/s^3, central differences).
     """
     h = float(cfg["scenario"]["h"])
     fov = float(cfg["metrics"]["fov_mrad"]) * 1e-3
@@ -254,6 +257,10 @@ def diagnose(
     rate_az = np.gradient(truth["azimuth"], h)
     acc = {a: np.abs(np.gradient(np.gradient(truth[a], h), h)) for a in AXES}
     change = {a: accel_change(truth[a], h) for a in AXES}
+    jerk = max(
+        float(np.max(np.abs(np.gradient(np.gradient(np.gradient(truth[a], h), h), h))))
+        for a in AXES
+    )
     rows = []
     for v in errors:
         method, params = experiment.variant_spec(cfg, v)
@@ -282,6 +289,7 @@ def diagnose(
             "runs_diverged": int(diverged.sum()),
             "process_noise": q,
             "accel_change_q_max": float(max(change[a].max() for a in AXES) / allow),
+            "jerk_max": jerk,
         }
         pairs = np.array(first, dtype=int).reshape(-1, 2)
         at = pairs[:, 1]
@@ -316,6 +324,7 @@ DIAGNOSTIC_COLUMNS = [
     "runs_diverged",
     "process_noise",
     "accel_change_q_max",
+    "jerk_max",
     "first_loss_s",
     "azimuth_rate",
     "accel",
@@ -442,6 +451,46 @@ def _ratio(ratios: Sequence[Mapping[str, str]], name: str, num: str, ind: str, a
     return None
 
 
+def _causes(diag: Mapping[tuple, Mapping[str, str]], name: str) -> list[str]:
+    """Which assumption broke, from the paired variants' diagnoses on one trajectory.
+
+    Each variant differs from ``rls_pf`` in one step, so comparing their failures on the same
+    runs isolates it: ``rls_pf_fixed`` (identification off), ``rls_kf`` (the identification in
+    a Kalman filter), ``kalman`` (neither), ``rls_pf_plain`` (no gate, re-initiation or
+    rescue).
+    """
+
+    def bad(v: str) -> int | None:
+        d = diag.get((name, v))
+        return None if d is None else int(d["runs_lost"]) + int(d["runs_diverged"])
+
+    out = []
+    pf, fixed, kf, rkf = bad("rls_pf"), bad("rls_pf_fixed"), bad("kalman"), bad("rls_kf")
+    if pf and fixed and kf == 0:
+        d = diag[(name, "rls_pf_fixed")]
+        out.append(
+            "with identification off the PF fails on the same runs while the Kalman filter on "
+            "the same model and process noise does not: not the identification but the particle "
+            "approximation broke, its cloud too narrow for an acceleration that changed by "
+            f"{float(d['accel_change_q'] or 0):.1f} sqrt(q x 1 s) where the runs left the FOV "
+            f"({float(d['accel_change_q_max']):.1f} at most on the trajectory): the Kalman "
+            "filter's Gaussian reaches that far, a thousand particles do not"
+        )
+    elif pf and not fixed:
+        out.append("with identification off the PF keeps lock: the identified model broke")
+    if pf and rkf == 0 and kf == 0 and not (pf and fixed):
+        out.append("the identification inside a Kalman filter keeps lock: the PF is the cause")
+    plain = diag.get((name, "rls_pf_plain"))
+    mine = diag.get((name, "rls_pf"))
+    if plain and mine and int(plain["runs_diverged"]) > int(mine["runs_diverged"]):
+        out.append(
+            f"without the innovation gate, re-initiation and collapse rescue the PF diverged in "
+            f"{plain['runs_diverged']} runs against {mine['runs_diverged']}: {mine['reinits']} "
+            f"re-initialisations and {mine['rescues']} rescues over the runs brought it back"
+        )
+    return out
+
+
 def verdict_text(
     indicators: Sequence[Mapping[str, str]],
     ratios: Sequence[Mapping[str, str]],
@@ -503,9 +552,16 @@ def verdict_text(
                 if d.get("a"):
                     what += (
                         f"; the identified model there had a = {float(d['a']):.3g} 1/s, "
-                        f"b = {1e3 * float(d['b']):.3g} mrad/s^3"
+                        f"b = {1e3 * float(d['b']):.3g} mrad/s^3 against a true jerk of at most "
+                        f"{1e3 * float(d['jerk_max']):.3g} mrad/s^3"
                     )
+                    if abs(float(d["b"])) > 3 * float(d["jerk_max"]):
+                        what += (
+                            " (the identification, fed the raw noisy samples, drove b far beyond "
+                            "the motion's own jerk: the identified model, not the motion, broke)"
+                        )
             words.append(what)
+        words += _causes(diag, name)
         parts.append(f"**{name}**: " + "; ".join(words) + ".")
     real = [(n, ok) for n, ok in holds if n != "paper"]
     kept = [n for n, ok in real if ok]

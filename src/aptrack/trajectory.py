@@ -74,7 +74,16 @@ _KEYS = {
         "max_gap_s",
         "outlier_m",
     },
-    "tle": {"source", "catalog", "lines", "station", "min_elevation_deg", "pass", "search_days"},
+    "tle": {
+        "source",
+        "catalog",
+        "lines",
+        "station",
+        "min_elevation_deg",
+        "pass",
+        "search_days",
+        "window_s",
+    },
     "csv": {
         "source",
         "path",
@@ -760,7 +769,22 @@ def _tle(opts: Mapping[str, Any], h: float, where: str) -> Trajectory:
             )
     p = found[index]
     n = math.floor((p["set_s"] - p["rise_s"]) / h) + 1
-    s = p["rise_s"] + np.arange(n) * h
+    start = 0.0
+    window = opts.get("window_s")
+    if window is not None:
+        # a part of the pass: [start s after the rise through min_elevation_deg, duration s]
+        if not isinstance(window, Sequence) or isinstance(window, str) or len(window) != 2:
+            raise ConfigError(f"{where}.window_s", "must be [start s after the rise, duration s]")
+        start = _number(window[0], "window_s", where)
+        dur = _number(window[1], "window_s", where, positive=True)
+        if start < 0 or start + dur > p["set_s"] - p["rise_s"] + 1e-9:
+            raise ConfigError(
+                f"{where}.window_s",
+                f"[{start:g}, {start + dur:g}] s lies outside the pass "
+                f"(0 to {p['set_s'] - p['rise_s']:g} s after the rise)",
+            )
+        n = round(dur / h)
+    s = p["rise_s"] + start + np.arange(n) * h
     t = ts.tt_jd(epoch.whole, epoch.tt_fraction + s / 86400.0)
     alt, az, dist = rel(t).altaz()  # geometric: no refraction
     source = {
@@ -777,6 +801,7 @@ def _tle(opts: Mapping[str, Any], h: float, where: str) -> Trajectory:
         "rise_s_after_epoch": p["rise_s"],
         "set_s_after_rise": p["set_s"] - p["rise_s"],
         "culmination_s_after_rise": p["culmination_s"] - p["rise_s"],
+        "window_s": [start, n * h],
         "max_elevation": p["max_elevation"],
         "range_m": [float(dist.m.min()), float(dist.m.max())],
     }
