@@ -123,7 +123,13 @@ def test_accel_change_measures_a_step_in_acceleration():
 @pytest.mark.slow
 @pytest.mark.parametrize("method", [m for m in trackers.METHODS if m != "oracle"])
 def test_an_hour_runs_with_memory_flat_in_its_length(method):
-    """180 000 frames of a recorded flight: the working set beyond the outputs does not grow."""
+    """180 000 frames of a recorded flight through every tracker; the working set beyond the
+    outputs does not grow with the length.
+
+    The compiled PF is traced over the whole hour against a tenth of it. The Kalman family
+    steps in Python, where tracemalloc's per-allocation cost makes a traced hour take minutes:
+    it is traced over 18 000 frames against 4 500, and the hour is run untraced.
+    """
     hour = tr.load(
         {
             **SHORT,
@@ -137,30 +143,42 @@ def test_an_hour_runs_with_memory_flat_in_its_length(method):
     )
     assert hour.t.size == 180_000
     z = hour.azimuth + 2e-4 * np.random.default_rng(3).standard_normal((1, hour.t.size))
+    trackers.track(z[:, :20], H, method, seed=0)  # compiled already
 
-    def extra_bytes(T: int) -> tuple[int, float]:
-        trackers.track(z[:, :20], H, method, seed=0)  # compiled already
+    def extra_bytes(T: int) -> int:
         tracemalloc.start()
-        start = time.perf_counter()
         res = trackers.track(z[:, :T], H, method, seed=0)
-        elapsed = time.perf_counter() - start
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         outputs = res.predicted.nbytes + res.filtered.nbytes
         outputs += res.params.nbytes if res.params is not None else 0
-        assert np.all(np.isfinite(res.predicted))
-        return peak - outputs, elapsed
+        return peak - outputs
 
-    (small, _), (large, elapsed) = extra_bytes(18_000), extra_bytes(180_000)
-    print(f"{method}: 180 000 frames in {elapsed:.1f} s (traced), extra {large / 1e6:.2f} MB")
-    # Ten times the frames: beyond its outputs the working set grows by less than a copy of
+    start = time.perf_counter()
+    res = trackers.track(z, H, method, seed=0)
+    elapsed = time.perf_counter() - start
+    assert np.all(np.isfinite(res.predicted))
+    short, long = (18_000, 180_000) if method == "rls_pf" else (4_500, 18_000)
+    small, large = extra_bytes(short), extra_bytes(long)
+    print(f"{method}: 180 000 frames in {elapsed:.1f} s; beyond the outputs "
+          f"{small / 1e6:.2f} MB at {short} frames, {large / 1e6:.2f} MB at {long}")
+    # Longer by 4-10 times: beyond its outputs the working set grows by less than a copy of
     # the measurements (8 bytes per frame) plus 1 MB.
-    assert large - small < 8 * 180_000 + 1_000_000, (small, large)
+    assert large - small < 8 * long + 1_000_000, (small, large)
 
 
 # ------------------------------------------------------------------------------------------
 # Through the Snakefile
 # ------------------------------------------------------------------------------------------
+
+
+def snakemake(workdir, configfile, *extra):
+    """Snakemake on ``configfile`` in ``workdir``; targets and flags before ``--config``, which
+    takes every word after it."""
+    from test_pipeline import REPO, run
+
+    args = ["snakemake", "-s", str(REPO / "Snakefile"), "-d", str(workdir), "--cores", "2"]
+    return run([*args, *extra, "--config", f"configfile={configfile}"], cwd=workdir)
 
 
 def rm_config() -> dict:
@@ -178,8 +196,6 @@ TARGETS = ["data/trajectories/indicators.csv"] + [
 
 @pytest.fixture(scope="module")
 def rm_built(tmp_path_factory):
-    from test_pipeline import snakemake
-
     work = tmp_path_factory.mktemp("realmotion")
     cfg = rm_config()
     path = work / "rm.yaml"
@@ -210,8 +226,6 @@ def test_every_trajectory_gets_its_tab1_and_figure(rm_built):
 
 @pytest.mark.slow
 def test_rerun_is_byte_identical(rm_built, tmp_path):
-    from test_pipeline import snakemake
-
     work, path, _ = rm_built
     res = snakemake(tmp_path, path, *TARGETS)
     assert res.returncode == 0, res.stderr
@@ -223,8 +237,6 @@ def test_rerun_is_byte_identical(rm_built, tmp_path):
 
 @pytest.mark.slow
 def test_adding_a_trajectory_reruns_only_its_jobs(rm_built):
-    from test_pipeline import snakemake
-
     work, _, cfg = rm_built
     more = copy.deepcopy(cfg)
     more["trajectories"]["later"] = {**SHORT, "window_s": [10900, 8]}
@@ -256,7 +268,7 @@ def test_adding_a_trajectory_reruns_only_its_jobs(rm_built):
 def test_a_bad_entry_stops_snakemake_and_cli_with_nothing_written(tmp_path):
     import sys
 
-    from test_pipeline import run, snakemake
+    from test_pipeline import run
 
     cfg = rm_config()
     cfg["trajectories"]["short"] = {**SHORT, "sample": "military/no_such"}
