@@ -74,7 +74,16 @@ _KEYS = {
         "max_gap_s",
         "outlier_m",
     },
-    "tle": {"source", "catalog", "lines", "station", "min_elevation_deg", "pass", "search_days"},
+    "tle": {
+        "source",
+        "catalog",
+        "lines",
+        "station",
+        "min_elevation_deg",
+        "pass",
+        "search_days",
+        "window_s",
+    },
     "csv": {
         "source",
         "path",
@@ -182,6 +191,67 @@ def load(spec: Mapping[str, Any], h: float, name: str | None = None) -> Trajecto
         raise ConfigError(f"{where}.h", f"sampling period must be positive and finite, got {h!r}")
     opts = {**{k: v for k, v in _DEFAULTS.items() if k in _KEYS[kind]}, **spec}
     return {"wall": _wall, "adsb": _adsb, "tle": _tle, "csv": _csv_source}[kind](opts, h, where)
+
+
+def check(spec: Mapping[str, Any], name: str | None = None) -> None:
+    """What can be checked of an entry without loading its data: a cheap check at config load.
+
+    The source and its keys, a station's shape, the sample's name among the shipped samples and
+    the catalogue number among the verification TLEs (each a directory listing or a small file).
+    What needs the data (the window inside the recording, the flight in a sample holding several,
+    a pass within the search span, a CSV's columns) is checked by :func:`load`.
+
+    Raises
+    ------
+    ConfigError
+        On the first problem, as ``trajectories.<name>.<key>: <problem>``.
+    """
+    where = f"trajectories.{name if name is not None else '<entry>'}"
+    if not isinstance(spec, Mapping):
+        raise ConfigError(where, "must be a mapping with a 'source' key")
+    kind = spec.get("source")
+    if kind not in SOURCES:
+        raise ConfigError(
+            f"{where}.source",
+            f"{'unknown source ' + repr(kind) if kind is not None else 'required key is missing'}"
+            f" (one of {', '.join(SOURCES)})",
+        )
+    for key in spec:
+        if key not in _KEYS[kind]:
+            raise ConfigError(f"{where}.{key}", f"unknown key for source {kind!r}")
+    opts = {**{k: v for k, v in _DEFAULTS.items() if k in _KEYS[kind]}, **spec}
+    if kind in ("adsb", "tle") or opts.get("station") is not None:
+        _station(opts, where)
+    if kind == "adsb":
+        sample = _need(opts, "sample", where)
+        try:
+            names = samples()
+        except ModuleNotFoundError as err:
+            raise ConfigError(f"{where}.sample", str(err)) from None
+        if sample not in names:
+            close = difflib.get_close_matches(str(sample), names, n=4, cutoff=0.4)
+            hint = f"; did you mean {', '.join(close)}" if close else ""
+            raise ConfigError(
+                f"{where}.sample",
+                f"no sample {sample!r} among the {len(names)} shipped "
+                f"(e.g. featured/belevingsvlucht){hint}",
+            )
+    elif kind == "tle":
+        if (opts.get("catalog") is None) == (opts.get("lines") is None):
+            raise ConfigError(
+                f"{where}.catalog",
+                "give exactly one of catalog (a number in sgp4's verification file) or lines",
+            )
+        if opts.get("catalog") is not None:
+            tles = verification_tles()
+            if opts["catalog"] not in tles:
+                raise ConfigError(
+                    f"{where}.catalog",
+                    f"{opts['catalog']!r} is not in sgp4's verification file "
+                    f"({', '.join(f'{k:05d}' for k in sorted(tles))})",
+                )
+    elif kind == "csv":
+        _need(opts, "path", where)
 
 
 def _need(opts: Mapping[str, Any], key: str, where: str) -> Any:
@@ -699,7 +769,22 @@ def _tle(opts: Mapping[str, Any], h: float, where: str) -> Trajectory:
             )
     p = found[index]
     n = math.floor((p["set_s"] - p["rise_s"]) / h) + 1
-    s = p["rise_s"] + np.arange(n) * h
+    start = 0.0
+    window = opts.get("window_s")
+    if window is not None:
+        # a part of the pass: [start s after the rise through min_elevation_deg, duration s]
+        if not isinstance(window, Sequence) or isinstance(window, str) or len(window) != 2:
+            raise ConfigError(f"{where}.window_s", "must be [start s after the rise, duration s]")
+        start = _number(window[0], "window_s", where)
+        dur = _number(window[1], "window_s", where, positive=True)
+        if start < 0 or start + dur > p["set_s"] - p["rise_s"] + 1e-9:
+            raise ConfigError(
+                f"{where}.window_s",
+                f"[{start:g}, {start + dur:g}] s lies outside the pass "
+                f"(0 to {p['set_s'] - p['rise_s']:g} s after the rise)",
+            )
+        n = round(dur / h)
+    s = p["rise_s"] + start + np.arange(n) * h
     t = ts.tt_jd(epoch.whole, epoch.tt_fraction + s / 86400.0)
     alt, az, dist = rel(t).altaz()  # geometric: no refraction
     source = {
@@ -716,6 +801,7 @@ def _tle(opts: Mapping[str, Any], h: float, where: str) -> Trajectory:
         "rise_s_after_epoch": p["rise_s"],
         "set_s_after_rise": p["set_s"] - p["rise_s"],
         "culmination_s_after_rise": p["culmination_s"] - p["rise_s"],
+        "window_s": [start, n * h],
         "max_elevation": p["max_elevation"],
         "range_m": [float(dist.m.min()), float(dist.m.max())],
     }
