@@ -605,8 +605,6 @@ RM_VARIANTS = list(CFG["real_motion"]["variants"]) if TRAJECTORIES else []
 # No trajectory: a pattern that matches no name, so the rules below never apply.
 RM_NAME = "|".join(TRAJECTORIES) or "(?!)"
 RM_VARIANT = "|".join(RM_VARIANTS) or "(?!)"
-RM_TRACK_CODE = code("realmotion.py", "experiment.py", "trackers", "fastpf.py", "model.py",
-                     "identify.py", "particle.py", "measure.py", "evaluate.py", "trajectory.py")
 
 
 def rm_sections(*keys, variant=None):
@@ -655,7 +653,7 @@ rule trajectory_measure:
 
 rule trajectory_track:
     input:
-        RM_TRACK_CODE,
+        code("realmotion.py", "experiment.py", "trackers", "measure.py", "trajectory.py"),
         measurements="data/trajectories/{name}/measurements.npz",
     output:
         "data/trajectories/{name}/tracks/{variant}.npz",
