@@ -57,6 +57,9 @@ def tiny_config(base: dict) -> dict:
         "forgetting": [{"trackers.forgetting": 0.95}],
     }
     cfg["loop"]["sweeps"] = {"bandwidth": [{"loop.bandwidth_hz": 2.0}]}
+    # The closed loop on the paper's pair, the previous release's PF and the oracle only: every
+    # other variant runs the same code path.
+    cfg["loop"]["variants"] = ["rls_pf", "kalman", "rls_pf_plain", "oracle"]
     # The default blackout (100 s) is beyond the 12 s run: the same 2 s gap, half-way through.
     cfg["faults"]["scenarios"]["blackout"] = {"blackout": {"start_s": 6.0, "duration_s": 2.0}}
     # Real motion on the paper's (tiny) path alone: every stage, none of the recorded data's cost.
