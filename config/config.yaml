@@ -67,10 +67,10 @@ tuning:  # the tuned-fair baselines: one stated, tracker-blind rule, applied on 
   grids:  # per tuned variant, the candidates of each option it sets to `tuned`, in the option's unit; each grid spans the plausible range, decades for noise intensities
     kalman_tuned: {process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1]}  # the paper's baseline, model unchanged: q, rad^2/s^5, a decade apart
     cv_tuned: {cv_process_noise: [1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2]}  # acceleration PSD, rad^2/s^3, a decade apart around the rule of thumb (1e-5)
-    singer_tuned: {process_noise: [1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2], tau: [1.0, 3.0, 10.0, 30.0, 100.0]}  # jerk PSD (rad^2/s^5) and time constant (s): tau from a second (a turn's onset) to beyond the whole 120 s path (Singer tends to the kalman's constant acceleration)
-    cs_tuned: {tau: [1.0, 3.0, 10.0, 30.0, 100.0], a_max: [0.002, 0.005, 0.01, 0.02, 0.05, 0.1]}  # time constant (s) and acceleration bound (rad/s^2): a_max from a tenth of the path's largest acceleration (17 mrad/s^2) to six times it
+    singer_tuned: {process_noise: [1.0e-6, 1.0e-4, 1.0e-2], tau: [1.0, 10.0, 100.0]}  # jerk PSD (rad^2/s^5) and time constant (s): tau from a second (a turn's onset) to beyond the whole 120 s path (Singer tends to the kalman's constant acceleration)
+    cs_tuned: {tau: [1.0, 10.0, 100.0], a_max: [0.005, 0.02, 0.1]}  # time constant (s) and acceleration bound (rad/s^2): a_max from a tenth of the path's largest acceleration (17 mrad/s^2) to six times it
     ghk_tuned: {ghk_theta: [0.8, 0.85, 0.88, 0.91, 0.93, 0.95, 0.97]}  # critical-damping theta: memories from about 5 to 33 frames
-    imm_tuned: {cv_process_noise: [1.0e-10, 1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4], process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3]}  # the two modes' noise, a decade apart: a quiet cv mode (rad^2/s^3) and a maneuvering kalman mode (rad^2/s^5)
+    imm_tuned: {cv_process_noise: [1.0e-10, 1.0e-8, 1.0e-6, 1.0e-4], process_noise: [1.0e-8, 1.0e-6, 1.0e-4]}  # the two modes' noise, a decade apart: a quiet cv mode (rad^2/s^3) and a maneuvering kalman mode (rad^2/s^5)
 
 monte_carlo:
   runs: 100  # independent measurement-noise realisations per tracker, every tracker on the same ones (paired): a 95% CI of about +-0.2 standard deviations
@@ -95,7 +95,7 @@ variants:  # the trackers the pipeline runs: a method and overrides of the track
 
 loop:  # the closed pointing loop (aptrack.loop): camera, tracker and gimbal servo stepped together, frame by frame, on Tab. 1's runs and noise
   mode: closed  # the loop whose Tab. 1 leads the report and the verdict: the paper's test bed follows a spot with a 3 mrad fine-tracking camera and lost lock "in initial stage of tracking", which only a closed loop can do (its response time and lose-tracking are zero by construction in the open loop); open = the estimator alone, reported beside it
-  variants: [rls_pf, kalman, rls_kf, rls_pf_fixed, kalman_tuned, rls_pf_plain, cv, cv_tuned, singer, singer_tuned, cs, cs_tuned, imm, imm_tuned, ghk, ghk_tuned, oracle]  # every Tab. 1 variant through the same servo, and the oracle (the true angle and rate as the command): the floor that separates the servo's own lag from what each tracker adds
+  variants: [rls_pf, kalman, rls_kf, kalman_tuned, rls_pf_plain, cv_tuned, imm, oracle]  # the paper's pair, the identification inside a Kalman filter, the tuned Kalman, the previous release's PF, two baselines and the oracle (the true angle and rate as the command): the floor that separates the servo's own lag from what each tracker adds; config/large.yaml runs every variant (the default's time budget)
   bandwidth_hz: 5.0  # closed-loop -3 dB bandwidth of each gimbal axis: a lab turntable of 2015 has a few Hz; a tenth of the 50 Hz frame rate, the usual ceiling for a sampled loop
   damping: 0.7071  # maximally flat (Butterworth) response, the usual servo choice
   time_constant_s: 0.1  # mechanical time constant of motor plus loaded turntable, plant 1/(s (T s + 1)): of order 0.1 s for a direct-drive lab table
@@ -110,20 +110,14 @@ loop:  # the closed pointing loop (aptrack.loop): camera, tracker and gimbal ser
   accel_limit: 5.0  # gimbal acceleration limit, rad/s^2 (290 deg/s^2): a lab turntable's; null = none
   sweep_variants: [rls_pf, kalman]  # the trackers compared at every closed-loop sweep point: the paper's comparison (first: the denominator of the ratios)
   sweeps:  # the closed loop's sensitivity on the sweeps' runs (sweeps.runs, paired): each point overrides dotted config keys
-    bandwidth:  # a slower servo low-pass filters every tracker's error, a faster one passes it on
+    bandwidth:  # a slower servo low-pass filters every tracker's error (config/large.yaml adds 10 Hz)
       - {loop.bandwidth_hz: 2.0}  # a sluggish turntable
-      - {loop.bandwidth_hz: 10.0}  # a fast gimbal, a fifth of the frame rate
     feedforward:  # position-only set-point: the loop lags a moving target by (1 + Kv)/Kp
       - {loop.feedforward: false}
-    latency:  # a slower camera readout
-      - {loop.latency_frames: 3}
     startup:  # a longer software start-up: the initial stage the paper's lost lock comes from
       - {loop.startup_s: 1.0}
     camera_fov:  # the paper's 3 mrad read as the camera's own field of view: a spot out of lock is then not seen at all
       - {loop.fov_camera: 3.0e-3}
-    frame_rate:  # the camera's frame rate, with the sampling period of everything
-      - {scenario.h: 0.01}  # 100 Hz
-      - {scenario.h: 0.04}  # 25 Hz
 
 metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
   fov_mrad: 3.0  # the fine-tracking field of view, mrad: the paper's 3 mrad, taken as the error radius (lock while |error| <= fov), since the paper compares error margins with it directly
@@ -213,7 +207,7 @@ trajectories:  # real motion as a ground terminal sees it (aptrack.trajectory.lo
 
 real_motion:  # the open-loop study of the trajectories above
   runs: 30  # paired measurement-noise realisations per trajectory (measurement.meas_std_mrad), every tracker on the same ones: the fewest for a t interval near its normal limit; each trajectory draws its own from the seed and its name, so adding one changes no other
-  variants: [rls_pf, kalman, rls_kf, rls_pf_plain, rls_pf_fixed]  # the variants run on every trajectory: the paper's two, the identification inside a Kalman filter, the PF without its robustness steps and the PF without identification (the tuned Kalman is tuned on the paper's path, so it is left out)
+  variants: [rls_pf, kalman, rls_pf_plain]  # the variants run on every trajectory (config/large.yaml adds rls_kf and rls_pf_fixed, a question of the time budget): the paper's two, the identification inside a Kalman filter, the PF without its robustness steps and the PF without identification (the tuned Kalman is tuned on the paper's path, so it is left out)
 
 figures:
   dpi: 150  # resolution of the PNG figures (the SVGs are vector)

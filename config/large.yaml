@@ -5,6 +5,10 @@ monte_carlo:
   runs: 2000  # Tab. 1's Monte Carlo runs: 95% CIs about 4.5 times narrower than on 100 runs
 tuning:
   runs: 200  # held-out realisations the Kalman process-noise grid is scored on
+  grids:  # the dense grids the default's time budget leaves out (each replaces the default's)
+    singer_tuned: {process_noise: [1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2], tau: [1.0, 3.0, 10.0, 30.0, 100.0]}  # jerk PSD (rad^2/s^5) and time constant (s)
+    cs_tuned: {tau: [1.0, 3.0, 10.0, 30.0, 100.0], a_max: [0.002, 0.005, 0.01, 0.02, 0.05, 0.1]}  # time constant (s) and acceleration bound (rad/s^2)
+    imm_tuned: {cv_process_noise: [1.0e-10, 1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4], process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3]}  # both modes' noise
 sweeps:
   runs: 500  # runs per sweep point and fault scenario
   points:  # dense sweeps: each replaces the default's list of that name
@@ -57,3 +61,22 @@ trajectories:
     min_elevation_deg: 10  # from the rise through 10 deg to the set through it
     pass: 0  # the first pass after the epoch, through the keyhole
     window_s: null  # the whole pass (the default keeps the 120 s around the culmination)
+loop:
+  variants: [rls_pf, kalman, rls_kf, rls_pf_fixed, kalman_tuned, rls_pf_plain, cv, cv_tuned, singer, singer_tuned, cs, cs_tuned, imm, imm_tuned, ghk, ghk_tuned, oracle]  # every variant in the closed loop
+  sweeps:  # the default's closed-loop sweeps and the points its time budget leaves out
+    bandwidth:
+      - {loop.bandwidth_hz: 2.0}  # a sluggish turntable
+      - {loop.bandwidth_hz: 10.0}  # a fast gimbal, a fifth of the frame rate
+    feedforward:
+      - {loop.feedforward: false}  # position-only set-point
+    latency:
+      - {loop.latency_frames: 3}  # a slower camera readout
+    startup:
+      - {loop.startup_s: 1.0}  # a longer software start-up
+    camera_fov:
+      - {loop.fov_camera: 3.0e-3}  # the paper's 3 mrad as the camera's own field of view
+    frame_rate:
+      - {scenario.h: 0.01}  # 100 Hz
+      - {scenario.h: 0.04}  # 25 Hz
+real_motion:
+  variants: [rls_pf, kalman, rls_kf, rls_pf_plain, rls_pf_fixed]  # the identification inside a Kalman filter and the PF without it too
