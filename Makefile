@@ -118,7 +118,8 @@ lab: $(LABSTAMP) ## open the report notebook in JupyterLab
 $(CLUSTERSTAMP): environment-cluster.txt $(STAMP)
 	rm -rf $(CLUSTER)
 	$(PYTHON) -m venv $(CLUSTER)
-	$(BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])' \
+	# addsitedir, not a bare path: it also runs .venv's own .pth files (aptrack's editable install).
+	$(BIN)/python -c 'import sysconfig; print("import site; site.addsitedir(" + repr(sysconfig.get_paths()["purelib"]) + ")")' \
 		> "$$($(CLUSTER)/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/aptrack-venv.pth"
 	$(CLUSTER)/bin/pip install $(PIP) -r environment-cluster.txt
 	printf '#!/bin/sh\nexec "$$(dirname "$$0")/python" -m snakemake "$$@"\n' > $(CLUSTER)/bin/snakemake

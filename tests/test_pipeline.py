@@ -119,10 +119,16 @@ def test_tab1_and_indicators(built):
     assert len(main) == len(cfg["variants"]) * 3 * 4
     faults = [r for r in rows if r["sweep"] == "faults"]
     n_points = sum(len(p) for p in cfg["sweeps"]["points"].values())
-    assert len(rows) - len(main) - len(faults) == n_points * len(cfg["sweeps"]["variants"]) * 3 * 4
+    loop = [r for r in rows if r["sweep"].startswith("loop_")]
+    n_loop = sum(len(p) for p in cfg["loop"]["sweeps"].values())
+    assert len(loop) == n_loop * len(cfg["loop"]["sweep_variants"]) * 3 * 4
+    assert len(rows) - len(main) - len(faults) - len(loop) == (
+        n_points * len(cfg["sweeps"]["variants"]) * 3 * 4
+    )
     assert {r["axis"] for r in rows} == {"azimuth", "elevation", "radial"}
     html = (workdir / "report" / "report.html").read_text()
-    assert "Fig. 4." in html and "Tab. 1 (radial error" in html and "Verdict" in html
+    assert "Fig. 4." in html and "Verdict" in html
+    assert "Tab. 1, closed loop (radial error" in html and "Tab. 1, open loop (radial error" in html
 
 
 def test_fault_scenarios(built):
@@ -206,7 +212,13 @@ def test_figure_setting_reruns_only_figures_and_report(built, tmp_path):
     changed = {**cfg, "figures": {**cfg["figures"], "dpi": cfg["figures"]["dpi"] + 1}}
     other = tmp_path / "dpi.yaml"
     other.write_text(yaml.safe_dump(changed, sort_keys=False))
-    assert planned_rules(workdir, other) == {"fig3", "fig4", "trajectory_figure", "report"}
+    assert planned_rules(workdir, other) == {
+        "fig3",
+        "fig4",
+        "fig4_closed",
+        "trajectory_figure",
+        "report",
+    }
 
 
 def test_scenario_setting_reruns_downstream(built, tmp_path):
@@ -234,6 +246,7 @@ EVERYTHING = {
     "closed_metrics",
     "tab1",
     "fig4_closed",
+    "closed_sweep",
     "metrics",
     "sweep_track",
     "sweep",
@@ -294,8 +307,10 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
         "closed_metrics",
         "tab1",
         "fig4_closed",
+        "closed_sweep",
         "report",
-        *(REAL_MOTION - {"trajectory", "trajectory_measure"}),
+        # trajectory_measure's module (realmotion) imports the trackers, so particle.py too.
+        *(REAL_MOTION - {"trajectory"}),
     }
     build()
     edit("scenario.py")
