@@ -309,8 +309,9 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
         "fig4_closed",
         "closed_sweep",
         "report",
-        # trajectory_measure's module (realmotion) imports the trackers, so particle.py too.
-        *(REAL_MOTION - {"trajectory"}),
+        # The real-motion rules' modules (realmotion, experiment) import the trackers, so
+        # particle.py too.
+        *REAL_MOTION,
     }
     build()
     edit("scenario.py")
