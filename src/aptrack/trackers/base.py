@@ -24,6 +24,7 @@ full-rank integral of white n(t), for the Kalman filters. :func:`transition` bui
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -202,7 +203,7 @@ class TrackResult:
     info: dict[str, Any] = field(default_factory=dict)
 
 
-class Filter:
+class Filter(ABC):
     """The per-step interface over S runs; a tracker family implements the underscored steps.
 
     Subclasses implement ``_handover(new, z)`` (set the prior of the runs flagged ``new``,
@@ -257,20 +258,25 @@ class Filter:
         """The mean carried ``dt`` s ahead by the tracker's own model; the filter is unchanged."""
         return self._extrapolate(float(dt))
 
+    @abstractmethod
     def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
-        raise NotImplementedError
+        """Set the prior of the runs flagged ``new`` about their z; make their prediction."""
 
+    @abstractmethod
     def _predict(self) -> None:
-        raise NotImplementedError
+        """Advance the live runs one frame; set ``self.prediction``."""
 
+    @abstractmethod
     def _update(self, z: NDArray[np.float64]) -> None:
-        raise NotImplementedError
+        """The live runs' measurement update (NaN: coast)."""
 
+    @abstractmethod
     def _mean(self) -> NDArray[np.float64]:
-        raise NotImplementedError
+        """(runs, n_state) current mean, NaN before the hand-over."""
 
+    @abstractmethod
     def _extrapolate(self, dt: float) -> NDArray[np.float64]:
-        raise NotImplementedError
+        """The mean carried dt ahead by the model."""
 
 
 def step_series(f: Filter, z: NDArray[np.float64]) -> TrackResult:

@@ -21,6 +21,7 @@ for the other schemes) and the regularisation jitter (N x 3 normals per event).
 
 from __future__ import annotations
 
+from abc import ABC
 from typing import Any
 
 import numpy as np
@@ -129,7 +130,7 @@ def process_noise(opts: dict[str, Any]) -> float:
     return opts["process_noise"] if opts["pf_process_noise"] is None else opts["pf_process_noise"]
 
 
-class _PFBase(Filter):
+class _PFBase(Filter, ABC):
     """What both engines share: the streams, the prior offsets and the identification."""
 
     def __init__(self, h: float, seeds: list, opts: dict[str, Any]):
@@ -380,7 +381,8 @@ def _series_numba(
     """A whole (S, T) series on the compiled kernel, one run at a time in one compiled loop."""
     from .. import fastpf
 
-    pf = _PFBase(h, seeds, opts)
+    # Its streams, prior offsets and identifier; the stepping state it allocates goes unused.
+    pf = NumbaPF(h, seeds, opts)
     fp, ip = _kernel_options(pf.ident, opts, pf.h)
     S, T = z.shape
     predicted = np.empty((S, T))
