@@ -84,8 +84,22 @@ def _cmd_track(args: argparse.Namespace, cfg: dict) -> None:
     )
 
 
-def _cmd_metrics(args: argparse.Namespace, cfg: dict) -> None:
+def _fig4_bands(per_run: dict, errors: dict) -> dict:
+    """Fig. 4's error bands of the paper's pair on both axes (evaluate.error_bands)."""
     import numpy as np
+
+    from . import evaluate
+
+    bands = {}
+    for variant in ("rls_pf", "kalman"):
+        for axis in ("azimuth", "elevation"):
+            rmse = per_run[variant][axis]["rmse"]
+            for key, value in evaluate.error_bands(errors[variant][axis], rmse).items():
+                bands[f"{variant}_{axis}_{key}"] = np.asarray(value)
+    return bands
+
+
+def _cmd_metrics(args: argparse.Namespace, cfg: dict) -> None:
 
     from . import evaluate, experiment, report, store
 
@@ -93,12 +107,7 @@ def _cmd_metrics(args: argparse.Namespace, cfg: dict) -> None:
     t, truth = data["t"], data["truth"]
     predictions = {Path(p).stem: store.load_npz(p)["predicted"] for p in args.tracks}
     per_run, errors = experiment.evaluate(truth, t, predictions, cfg)
-    bands = {}
-    for variant in ("rls_pf", "kalman"):
-        for axis in ("azimuth", "elevation"):
-            rmse = per_run[variant][axis]["rmse"]
-            for key, value in evaluate.error_bands(errors[variant][axis], rmse).items():
-                bands[f"{variant}_{axis}_{key}"] = np.asarray(value)
+    bands = _fig4_bands(per_run, errors)
     summary = evaluate.summarise(per_run, cfg)
     ratio_rows = experiment.ratio_rows(per_run, cfg, cfg["metrics"]["ratios"])
     tab1 = evaluate.tab1_rows(summary, report.paper_tab1(), cfg["metrics"]["tab1_axis"])
@@ -262,7 +271,6 @@ def _cmd_closed(args: argparse.Namespace, cfg: dict) -> None:
 
 
 def _cmd_closed_metrics(args: argparse.Namespace, cfg: dict) -> None:
-    import numpy as np
 
     from . import evaluate, experiment, report, store
 
@@ -275,12 +283,7 @@ def _cmd_closed_metrics(args: argparse.Namespace, cfg: dict) -> None:
     pairs += [(v, "oracle") for v in per_run if v != "oracle" and "oracle" in per_run]
     ratio_rows = experiment.ratio_rows(per_run, cfg, pairs)
     tab1 = evaluate.tab1_rows(summary, report.paper_tab1(), cfg["metrics"]["tab1_axis"])
-    bands = {}
-    for variant in ("rls_pf", "kalman"):
-        for axis in ("azimuth", "elevation"):
-            rmse = per_run[variant][axis]["rmse"]
-            for key, value in evaluate.error_bands(errors[variant][axis], rmse).items():
-                bands[f"{variant}_{axis}_{key}"] = np.asarray(value)
+    bands = _fig4_bands(per_run, errors)
     outputs = {
         args.indicators: lambda p: store.save_csv(p, summary),
         args.ratios: lambda p: store.save_csv(p, ratio_rows),
