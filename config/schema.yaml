@@ -288,6 +288,7 @@ properties:
       coarse_process_noise: {$ref: "#/$defs/positive"}
       lose_frames: {type: integer, minimum: 1, maximum: 100000}
       regain_frames: {type: integer, minimum: 1, maximum: 100000}
+      handback: {enum: [reinit, resume]}
       blackout_s:
         oneOf:
           - {type: "null"}
@@ -350,6 +351,11 @@ properties:
             minItems: 1
             uniqueItems: true
             items: {enum: [still, inertial, feedforward, encoder]}
+          handbacks:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {enum: [reinit, resume]}
           variants:
             type: array
             minItems: 1

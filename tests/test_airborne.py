@@ -165,3 +165,67 @@ def test_bad_airborne_values_name_their_key(tmp_path, mutate, key):
     )
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
     assert key in res.stderr and not out.exists()
+
+
+def _ratio(condition, lo, hi, indicator="rmse"):
+    return {
+        "condition": condition, "numerator": "kalman", "denominator": "rls_pf",
+        "indicator": indicator, "axis": "radial", "ratio": (lo + hi) / 2, "ci_low": lo,
+        "ci_high": hi,
+    }
+
+
+@pytest.mark.parametrize(
+    ("moving", "want"),
+    [
+        ([(1.1, 1.3), (1.05, 1.2)], "reproduced"),
+        ([(1.1, 1.3), (0.9, 1.2)], "partly"),
+        ([(0.7, 0.9), (0.9, 1.2)], "not reproduced (Kalman better, no significant difference)"),
+    ],
+)
+def test_the_claims_row_says_whether_the_comparison_survives_the_moving_base(
+    tmp_path, moving, want
+):
+    from aptrack import airborne_report, store
+
+    cfg = config.load(config.DEFAULT_CONFIG)
+    rows = [_ratio("still", 1.2, 1.4), _ratio("still", 0.1, 0.2, "lose_tracking")]
+    rows += [_ratio(c, lo, hi) for c, (lo, hi) in zip(("air_a", "air_b"), moving, strict=True)]
+    out = tmp_path / "data" / "airborne" / "main" / "0_ratios.csv"
+    out.parent.mkdir(parents=True)
+    store.save_csv(out, rows)
+    row = airborne_report.claim_row(cfg, ["closed", "open"], "closed", tmp_path)
+    assert row["closed verdict"] == row["verdict"] == want
+    assert "air_a" in row["closed evidence"] and "still" in row["closed evidence"]
+    assert row["open verdict"].startswith("untestable")
+    missing = airborne_report.claim_row(cfg, ["closed", "open"], "closed", tmp_path / "none")
+    assert missing["closed verdict"] == "not run"
+
+
+def _ho(case, tracker, back, indicator, mean):
+    return {
+        "case": case, "condition": "still", "sensor": "two_stage", "handback": back,
+        "tracker": tracker, "indicator": indicator, "mean": mean, "ci_low": mean - 0.1,
+        "ci_high": mean + 0.1, "runs": 4,
+    }
+
+
+def test_the_hand_back_table_sets_reinit_beside_resume_without_the_oracle():
+    from aptrack import airborne_report
+
+    rows = [
+        _ho("gap", v, b, ind, m)
+        for v in ("rls_pf", "oracle")
+        for b, ind, m in [
+            ("reinit", "lose_tracking", 0.5), ("resume", "lose_tracking", 0.8),
+            ("reinit", "rmse", 1.0), ("resume", "rmse", 1.25), ("reinit", "handovers", 1.0),
+            ("resume", "handovers", 1.0),
+        ]
+    ]
+    table = airborne_report.handback_rows(rows)
+    assert [r["tracker"] for r in table] == ["rls_pf"]
+    assert table[0]["out of lock / s, difference"] == "-0.3"
+    assert table[0]["RMSE / mrad, difference"] == "-0.25"
+    assert "out of lock / s -0.3 (gap, still, rls_pf)" in airborne_report.handback_text(rows)
+    only = [r for r in rows if r["handback"] == "reinit"]
+    assert airborne_report.handback_rows(only) == [] and airborne_report.handback_text(only) == ""

@@ -150,6 +150,12 @@ def test_a_blackout_hides_the_spot_from_the_fine_camera():
         (lambda c: c["loop"].update(sensor="three"), "loop.sensor"),
         (lambda c: c["loop"].update(lose_frames=0), "loop.lose_frames"),
         (lambda c: c["loop"].update(regain_frames=2.5), "loop.regain_frames"),
+        (lambda c: c["loop"].update(handback="restart"), "loop.handback"),
+        (lambda c: c["loop"].update(sensor="two_stage", regain_frames=1), "loop.regain_frames"),
+        (
+            lambda c: c["airborne"]["handover"].update(handbacks=["reinit", "reinit"]),
+            "airborne.handover.handbacks",
+        ),
         (lambda c: c["loop"].update(coarse_fov=-1.0), "loop.coarse_fov"),
         (lambda c: c["loop"].update(blackout_s=[6.0, 5.0]), "loop.blackout_s"),
         (lambda c: c["loop"].update(unknown_key=1), "loop.unknown_key"),
@@ -178,3 +184,105 @@ def test_bad_sensor_values_name_their_key(mutate, key):
         config.validate(cfg)
     assert err.value.key == key, str(err.value)
     assert "\n" not in str(err.value)
+
+
+def _fed_with_gap(S=3, T=200, jump=5e-3):
+    """A smooth path seen with noise, a 30-frame gap, then 5 mrad from where a coast goes."""
+    rng = np.random.default_rng(0)
+    t = np.arange(T) * H
+    truth = 0.3 + 0.05 * t + 0.01 * t**2 + np.zeros((S, 1))
+    z = truth + 2e-4 * rng.standard_normal((S, T))
+    z[:, 100:130] = np.nan
+    z[:, 130:] += jump
+    return z
+
+
+def _stepped(f, z, restart_at=None, which=None):
+    out = []
+    for k in range(z.shape[1]):
+        if k == restart_at:
+            f.restart(which)
+        f.update(z[:, k])
+        out.append(f.predict())
+    return np.array(out).T
+
+
+def test_a_restarted_kalman_run_is_a_new_hand_over_and_the_others_are_untouched():
+    from aptrack import trackers
+
+    z = _fed_with_gap()
+    which = np.array([True, False, True])
+    kw = {"runs": 3, "seed": 0, "meas_std": 2e-4}
+    restarted = _stepped(trackers.make("kalman", H, **kw), z, 130, which)
+    resumed = _stepped(trackers.make("kalman", H, **kw), z, None)
+    late = z.copy()
+    late[:, :130] = np.nan  # a filter that first sees the spot at frame 130
+    fresh = _stepped(trackers.make("kalman", H, **kw), late)
+    np.testing.assert_array_equal(restarted[which, 130:], fresh[which, 130:])
+    np.testing.assert_array_equal(restarted[~which], resumed[~which])
+    assert not np.allclose(restarted[which, 130:140], resumed[which, 130:140])
+
+
+def test_both_pf_engines_restart_alike_weights_included():
+    """The compiled PF keeps its weights in a pool with their sum: a restart that left them
+    (or the numpy engine's log-weights) as they were would part the engines."""
+    from aptrack import trackers
+
+    z = _fed_with_gap()
+    which = np.array([True, False, True])
+    out = {
+        engine: _stepped(
+            trackers.make("rls_pf", H, runs=3, seed=1, engine=engine, meas_std=2e-4), z, 130, which
+        )
+        for engine in ("numpy", "numba")
+    }
+    np.testing.assert_allclose(out["numpy"], out["numba"], rtol=0, atol=1e-9)
+    resumed = _stepped(trackers.make("rls_pf", H, runs=3, seed=1, meas_std=2e-4), z)
+    assert not np.allclose(out["numba"][which, 130:135], resumed[which, 130:135])
+    # The restarted runs track the spot where it reappeared from their first frames.
+    assert np.abs(out["numba"][which, 131:140] - z[which, 132:141]).max() < 2e-3
+
+
+def _jump_path(runs=2, frames=300, at=150, jump=8e-3):
+    az, el = _path(runs, frames)
+    az = az.copy()
+    az[:, at:] += jump  # the target steps out of the 5 mrad fine field, inside the coarse one
+    return az, el
+
+
+def _recording_make(calls):
+    from aptrack import trackers
+
+    def make(method, h, **kw):
+        f = trackers.make(method, h, **kw)
+        restart = f.restart
+
+        def recorded(runs):
+            calls.append(np.asarray(runs).copy())
+            restart(runs)
+
+        f.restart = recorded
+        return f
+
+    return make
+
+
+@pytest.mark.parametrize("handback", ["reinit", "resume"])
+def test_the_hand_back_restarts_the_tracker_only_when_reinit_and_after_a_lost_track(handback):
+    az, el = _jump_path()
+    calls = []
+    r = loop.simulate(
+        az, H, "kalman", seed=2, elevation=el, sensor="two_stage", handback=handback,
+        _make=_recording_make(calls),
+    )
+    # The coarse camera drove at the start (acquisition) and once more after the step.
+    to_coarse = (np.diff(r.coarse.astype(int), axis=-1) == 1).sum(axis=-1)
+    np.testing.assert_array_equal(to_coarse, [1, 1])
+    assert not r.coarse[:, -20:].any()
+    if handback == "resume":
+        assert calls == []
+        return
+    # One restart per run (both axes' rows), not at the acquisition's first hand-over.
+    assert len(calls) >= 1
+    rows = np.sum(calls, axis=0)
+    np.testing.assert_array_equal(rows, np.ones(4))

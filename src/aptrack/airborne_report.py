@@ -100,6 +100,53 @@ def claim_text(verdict_rows: Sequence[Mapping[str, str]]) -> str:
     return "; ".join(parts) + "." if parts else "No moving condition was run."
 
 
+CLAIM = (
+    "on a moving platform (the paper's airborne setting; its test bed held still) the PF still "
+    "has a smaller RMSE than the Kalman filter"
+)
+
+
+def claim_row(
+    cfg: Mapping[str, Any], loops: Sequence[str], lead: str, root: str | Path = "."
+) -> dict[str, str]:
+    """The claims table's moving-platform row, from ``data/airborne/main/0_ratios.csv``.
+
+    The closed loop's verdict: ``reproduced`` where the Kalman / PF RMSE ratio's interval lies
+    above 1 in every moving condition, ``partly`` in some, ``not reproduced (...)`` in none (the
+    verdicts named); the still base of the same runs is given beside it. The open loop has no
+    gimbal for the base to move: ``untestable``. Columns as :func:`aptrack.report.claims`.
+    """
+    row = {"claim": CLAIM, "paper": "the title's setting; not tested"}
+    a = cfg.get("airborne")
+    path = Path(root) / "data" / "airborne" / "main" / "0_ratios.csv"
+    closed: tuple[str, str] = ("", "not run")
+    if a and path.exists():
+        rmse = [r for r in verdicts(read_csv(path)) if r["indicator"] == "rmse"]
+        still = [r for r in rmse if r["condition"] == "still"]
+        moving = [r for r in rmse if r["condition"] != "still"]
+        if moving:
+            evidence = "Kalman / PF RMSE " + "; ".join(
+                f"{r['condition']} {r['Kalman/PF [95% CI]']}" for r in moving + still
+            ) + f" ({a['runs']} paired runs)"
+            won = sum(r["verdict"] == "PF better" for r in moving)
+            if won == len(moving):
+                verdict = "reproduced"
+            elif won:
+                verdict = "partly"
+            else:
+                seen = sorted({r["verdict"] for r in moving})
+                verdict = f"not reproduced ({', '.join(seen)})"
+            closed = (evidence, verdict)
+    for loop in loops:
+        if loop == "closed":
+            row["closed evidence"], row["closed verdict"] = closed
+        else:
+            row[f"{loop} evidence"] = "the base moves the gimbal: the closed loop only"
+            row[f"{loop} verdict"] = "untestable (no gimbal)"
+    row["verdict"] = row[f"{lead} verdict"]
+    return row
+
+
 HANDOVER_LABELS = {
     "lose_tracking": "out of lock / s",
     "response_time": "response / s",
@@ -109,13 +156,19 @@ HANDOVER_LABELS = {
 }
 
 
+def _sensor(r: Mapping[str, str]) -> str:
+    """The sensor as the tables name it: ``single``, or ``two_stage`` with its hand-back."""
+    back = r.get("handback", "-") or "-"
+    return r["sensor"] if back == "-" else f"{r['sensor']}, {back}"
+
+
 def handover_rows(rows: Sequence[Mapping[str, str]]) -> list[dict[str, str]]:
     """One row per case, condition, tracker and sensor: the hand-over study's indicators."""
     out: dict[tuple[str, ...], dict[str, str]] = {}
     for r in rows:
         if r["indicator"] not in HANDOVER_LABELS:
             continue
-        key = (r["case"], r["condition"], r["tracker"], r["sensor"])
+        key = (r["case"], r["condition"], r["tracker"], _sensor(r))
         names = ("case", "condition", "tracker", "sensor")
         row = out.setdefault(key, dict(zip(names, key, strict=True)))
         row[HANDOVER_LABELS[r["indicator"]]] = report.with_ci(
@@ -125,6 +178,77 @@ def handover_rows(rows: Sequence[Mapping[str, str]]) -> list[dict[str, str]]:
                                        *HANDOVER_LABELS.values())} for r in out.values()]
 
 
+HANDBACK_WORDS = {
+    "reinit": "re-initialised on those frames (`loop.handback: reinit`: it forgets its state at "
+    "the count's first frame and hands over afresh at the next; the coarse camera took over "
+    "because the line of sight left the spot by more than the fine field, so the coasted state "
+    "was wrong by more than its covariance allowed; what it identified is kept)",
+    "resume": "which resumes its state (`loop.handback: resume`; its innovation gate "
+    "re-initialises it if the coasted state is stale)",
+}
+HANDBACK_INDICATORS = {"lose_tracking": "out of lock / s", "rmse": "RMSE / mrad"}
+
+
+def handback_rows(rows: Sequence[Mapping[str, str]]) -> list[dict[str, str]]:
+    """The two-stage sensor's hand-backs side by side, per case, condition and tracker.
+
+    Time out of lock and RMSE with each, and the difference of means (re-initialised minus
+    resumed); empty unless both hand-backs ran.
+    """
+    by = {
+        (r["case"], r["condition"], r["tracker"], r.get("handback"), r["indicator"]): r
+        for r in rows
+        if r["sensor"] == "two_stage" and r["indicator"] in HANDBACK_INDICATORS
+        and r["tracker"] != "oracle"  # no filter to hand back to: the true angle
+    }
+    out = []
+    for case, cond, v in dict.fromkeys(k[:3] for k in by):
+        row = {"case": case, "condition": cond, "tracker": v}
+        for ind, label in HANDBACK_INDICATORS.items():
+            got = {b: by.get((case, cond, v, b, ind)) for b in ("reinit", "resume")}
+            if None in got.values():
+                return []  # one hand-back run: nothing to set beside it
+            for b, r in got.items():
+                row[f"{label}, {b}"] = report.with_ci(
+                    float(r["mean"]), float(r["ci_low"]), float(r["ci_high"])
+                )
+            diff = float(got["reinit"]["mean"]) - float(got["resume"]["mean"])
+            row[f"{label}, difference"] = f"{diff:+.3g}"
+        out.append(row)
+    return out
+
+
+def handback_text(rows: Sequence[Mapping[str, str]]) -> str:
+    """The paragraph on the hand-back, from :func:`handback_rows`: the largest difference."""
+    table = handback_rows(rows)
+    if not table:
+        return ""
+    diffs = {
+        label: max(table, key=lambda r: abs(float(r[f"{label}, difference"])))
+        for label in HANDBACK_INDICATORS.values()
+    }
+    largest = "; ".join(
+        f"{label} {r[label + ', difference']} ({r['case']}, {r['condition']}, {r['tracker']})"
+        for label, r in diffs.items()
+    )
+    handed = {
+        (r["case"], r["condition"], r["tracker"]): float(r["mean"])
+        for r in rows
+        if r["sensor"] == "two_stage" and r["indicator"] == "handovers"
+    }
+    return f"""
+**The hand-back, re-initialised against resumed** (`loop.handback`; the same runs, noise and
+seeds; the oracle has no filter to hand back to). The coarse camera took the gimbal from the
+tracker {report.fmt(min(handed.values()))} to {report.fmt(max(handed.values()))} times per run
+on average across the points. The largest difference of means, re-initialised minus resumed:
+{largest}. A resumed filter whose coast has widened its covariance weighs the count's fine
+frames nearly as a fresh prior does, so the two can part only where the coast was short or the
+covariance overconfident (its innovation gate then re-initialises it after `reacquire_after`
+frames, inside the count).
+
+{_md_table(table, list(table[0]))}"""
+
+
 def handover_text(cfg: Mapping[str, Any], rows: Sequence[Mapping[str, str]]) -> str:
     """The two-stage sensor's paragraph and table, from ``data/airborne/handover.csv``."""
     from . import twostage
@@ -132,15 +256,16 @@ def handover_text(cfg: Mapping[str, Any], rows: Sequence[Mapping[str, str]]) -> 
     loop = {**twostage.DEFAULTS, **cfg["loop"]}
     study = cfg["airborne"]["handover"]
     mean = {
-        (r["case"], r["condition"], r["tracker"], r["sensor"], r["indicator"]): float(r["mean"])
+        (r["case"], r["condition"], r["tracker"], _sensor(r), r["indicator"]): float(r["mean"])
         for r in rows
     }
+    back = loop["handback"]  # the loop's own hand-back is the one set beside the single camera
     parts = []
     for case in study["cases"]:
         for cond in sorted({r["condition"] for r in rows}):
             for v in study["variants"]:
                 one = mean.get((case, cond, v, "single", "lose_tracking"))
-                two = mean.get((case, cond, v, "two_stage", "lose_tracking"))
+                two = mean.get((case, cond, v, f"two_stage, {back}", "lose_tracking"))
                 if one is not None and two is not None:
                     parts.append(f"{case}, {cond}, {v}: {report.fmt(one)} s -> {report.fmt(two)} s")
     every = max(1, round(1.0 / (float(cfg["scenario"]["h"]) * loop["coarse_rate_hz"])))
@@ -158,7 +283,7 @@ camera feeds an alpha-beta filter (the steady-state Kalman gains of white accele
 alpha {alpha:.2f}, beta {beta:.2f}), which drives the gimbal, with its rate fed forward, only
 while the fine camera has lost the spot. The rule, per run: the run starts on the coarse camera;
 {loop["regain_frames"]} frames in a row with a fine measurement hand the gimbal to the tracker,
-which resumes its state (its innovation gate re-initialises it if the coasted state is stale);
+{HANDBACK_WORDS[back]};
 {loop["lose_frames"]} frames in a row without one hand it to the coarse camera, if the coarse
 camera has a current fix (in a blackout neither camera sees, and the tracker's own coast is the
 better predictor). The two counts are the hysteresis. Each case on the first
@@ -168,7 +293,7 @@ included; a single camera that never acquires is charged the whole window):
 
 {_md_table(table, list(table[0]) if table else ["case"])}
 Time out of lock, single camera -> two-stage: {"; ".join(parts)}.
-"""
+{handback_text(rows)}"""
 
 
 def section(cfg: Mapping[str, Any], root: str | Path = ".") -> str:

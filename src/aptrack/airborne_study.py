@@ -166,8 +166,26 @@ HANDOVER_INDICATORS = (
 SENSORS = ("single", "two_stage")
 
 
-def handover_points(cfg: Mapping[str, Any]) -> list[tuple[str, str, str, dict]]:
-    """(case, condition, sensor, config) of every point of ``airborne.handover``."""
+NO_HANDBACK = "-"
+
+
+def handbacks(cfg: Mapping[str, Any]) -> list[str]:
+    """The two-stage sensor's hand-backs the study runs.
+
+    ``airborne.handover.handbacks``, or the loop's own (``loop.handback``).
+    """
+    from . import twostage
+
+    own = cfg["loop"].get("handback", twostage.DEFAULTS["handback"])
+    return list(cfg["airborne"]["handover"].get("handbacks") or [own])
+
+
+def handover_points(cfg: Mapping[str, Any]) -> list[tuple[str, str, str, str, dict]]:
+    """(case, condition, sensor, hand-back, config) of every point of ``airborne.handover``.
+
+    The single camera has no hand-back (``-``); the two-stage sensor runs each of
+    :func:`handbacks`.
+    """
     a = cfg["airborne"]
     study = a["handover"]
     out = []
@@ -177,15 +195,20 @@ def handover_points(cfg: Mapping[str, Any]) -> list[tuple[str, str, str, dict]]:
             base.update({} if cond == STILL else {"loop.stabilisation": cond})
             name = STILL if cond == STILL else f"{a['platform']}_{cond}"
             for sensor in SENSORS:
-                point = {**base, **overrides, "loop.sensor": sensor}
-                out.append((case, name, sensor, config_mod.apply_overrides(cfg, point)))
+                for back in [NO_HANDBACK] if sensor == "single" else handbacks(cfg):
+                    point = {**base, **overrides, "loop.sensor": sensor}
+                    point.update({} if back == NO_HANDBACK else {"loop.handback": back})
+                    pcfg = config_mod.apply_overrides(cfg, point)
+                    out.append((case, name, sensor, back, pcfg))
     return out
 
 
 def run_handover(
     cfg: Mapping[str, Any], data: Mapping[str, np.ndarray], tuning: str | None = None
 ) -> list[dict[str, Any]]:
-    """The hand-over study's rows: per case, condition, sensor, variant and indicator, mean and CI.
+    """The hand-over study's rows: mean and CI per point, variant and indicator.
+
+    A point is a case, condition, sensor and hand-back (:func:`handover_points`).
 
     Each point runs the variants on the first ``runs`` runs over the first ``duration_s`` of
     Tab. 1's closed loop (radial error). ``handovers``: times the coarse camera took the gimbal
@@ -204,7 +227,7 @@ def run_handover(
         "z": data["z"][:runs, ..., :n],
     }
     out = []
-    for case, cond, sensor, pcfg in handover_points(cfg):
+    for case, cond, sensor, back, pcfg in handover_points(cfg):
         blackout = pcfg["loop"].get("blackout_s")
         gap_end = None if blackout is None else float(blackout[1])
         results = {v: experiment.run_closed(pcfg, v, sub, tuning) for v in study["variants"]}
@@ -227,6 +250,7 @@ def run_handover(
                         "case": case,
                         "condition": cond,
                         "sensor": sensor,
+                        "handback": back,
                         "tracker": v,
                         "indicator": name,
                         "mean": mean,

@@ -717,6 +717,8 @@ def simulate(
     else:
         make = _default_make if _make is None else _make
         f = make(method, h, runs=N, seed=tracker_root, **tracker_opts)
+    if sensor is not None:  # the two-stage sensor's re-initialised hand-back restarts it
+        sensor.tracker = f
     # A filter that can update and predict in one pass (the compiled PF) does, before the
     # extrapolation: what that reads, the posterior, the prediction leaves alone.
     fused = None if oracle else getattr(f, "update_predict", None)

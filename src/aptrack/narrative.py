@@ -173,12 +173,21 @@ class Context:
 
     @cached_property
     def claims(self) -> list[dict[str, Any]]:
-        """The claims table's rows (:func:`aptrack.report.claims`), both loops."""
-        return report.claims(
-            {loop: (self.ratios[loop], self.summary[loop], self.facts[loop])
-             for loop in self.loops},
-            self.axis, self.fov, self.lead,
-        )
+        """The claims table's rows (:func:`aptrack.report.claims`), both loops.
+
+        The last says whether the comparison survives on a moving platform
+        (:func:`.airborne_report.claim_row`).
+        """
+        from . import airborne_report
+
+        return [
+            *report.claims(
+                {loop: (self.ratios[loop], self.summary[loop], self.facts[loop])
+                 for loop in self.loops},
+                self.axis, self.fov, self.lead,
+            ),
+            airborne_report.claim_row(self.cfg, self.loops, self.lead),
+        ]
 
     @cached_property
     def eiv(self) -> dict[str, float]:

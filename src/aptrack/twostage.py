@@ -44,9 +44,27 @@ tracker is given a fine measurement at it (the fine camera saw the spot L frames
 
 - The run starts on the coarse camera (acquisition is its job).
 - Coarse to fine: ``regain_frames`` fed frames in a row; the fine tracker commands from that
-  frame on, resuming its state (it has been fed the fine frames of the count, and its own
-  innovation gate re-initialises it when its coasted estimate has gone stale: ``regain_frames``
-  exceeds the trackers' ``reacquire_after`` plus the latency, so it has done so by then).
+  frame on. It has been fed the fine frames of the count; ``handback`` says from what state:
+
+  * ``reinit`` (the default): at the first fed frame of the count (that frame's update went into
+    the old state) the tracker forgets its state (:meth:`aptrack.trackers.base.Filter.restart`)
+    and the next fed frame is a new hand-over, the prior about it as at acquisition, so the
+    gimbal is handed to a filter of ``regain_frames - 1`` fine frames (hence at least 2). Not
+    at the acquisition's first hand-over, which is a start already. Why the default: the
+    coarse camera takes the gimbal only once the fine camera has gone ``lose_frames`` frames
+    without the spot while the coarse camera sees it, that is once the line of sight has left
+    the spot by more than the fine field (5 mrad, 25 fine sensor std, against the fraction of a
+    mrad the tracker's predictive spread claims in track), or the spot came back outside it
+    after a blackout the tracker coasted through. Either way the tracker's state has just been
+    shown wrong by more than its own covariance allowed, and it has coasted, never corrected,
+    through the coarse phase since. A fresh prior costs little: the tracker takes the gimbal
+    only after the count, so the prior's wide rate never reaches the servo. What the filter
+    identified ((a, b)) is kept: it describes the target, not the lost track.
+  * ``resume``: the tracker keeps its coasted state, which the fine frames of the count
+    update; its own innovation gate re-initialises it only if they fall beyond
+    ``innovation_gate`` predictive std ``reacquire_after`` times in a row (``regain_frames``
+    exceeds ``reacquire_after`` plus the latency, so it has done so by then). Right when a
+    filter's coasted covariance is honest; the report measures both.
 - Fine to coarse: ``lose_frames`` frames in a row without a fine measurement, at the first such
   frame at which the coarse camera has a current fix (the latest exposure whose centroid has
   arrived held the spot); the coarse estimator commands from that frame on and the tracker
@@ -74,6 +92,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 SENSORS = ("single", "two_stage")
+HANDBACKS = ("reinit", "resume")
 #: The sensor's defaults (the config's ``loop`` section), SI units, each with its reason.
 DEFAULTS: dict[str, Any] = {
     "sensor": "single",  # the fine camera alone: the closed loop of Tab. 1
@@ -84,6 +103,7 @@ DEFAULTS: dict[str, Any] = {
     "coarse_process_noise": 1.0e-4,  # rad^2/s^3: sqrt(q) = 10 mrad/s^2, the path's largest order
     "lose_frames": 5,  # 0.1 s without the fine spot: one coarse frame, past a short fade
     "regain_frames": 10,  # 0.2 s of fine spot: past the trackers' re-initiation (5 frames)
+    "handback": "reinit",  # the tracker restarts on the fine spot: its state lost the spot
     "blackout_s": None,  # [start, end) s with the beacon hidden from both cameras; None = none
 }
 COUNT_KEYS = ("coarse_latency_frames", "lose_frames", "regain_frames")
@@ -94,6 +114,8 @@ def options(params: dict[str, Any]) -> dict[str, Any]:
     opts = {k: params.get(k, v) for k, v in DEFAULTS.items()}
     if opts["sensor"] not in SENSORS:
         raise ValueError(f"sensor must be one of {SENSORS}, got {opts['sensor']!r}")
+    if opts["handback"] not in HANDBACKS:
+        raise ValueError(f"handback must be one of {HANDBACKS}, got {opts['handback']!r}")
     for key in ("coarse_fov", "coarse_meas_std", "coarse_rate_hz", "coarse_process_noise"):
         value = float(opts[key])
         if not (np.isfinite(value) or key == "coarse_fov") or not value > 0:
@@ -105,6 +127,9 @@ def options(params: dict[str, Any]) -> dict[str, Any]:
         if isinstance(value, bool) or int(value) != value or value < low:
             raise ValueError(f"{key} must be a whole number >= {low}, got {value!r}")
         opts[key] = int(value)
+    if opts["sensor"] == "two_stage" and opts["handback"] == "reinit" and opts["regain_frames"] < 2:
+        # The restart discards the count's first frame: the count must leave the new filter one.
+        raise ValueError("regain_frames must be >= 2 with handback reinit, got 1")
     if opts["blackout_s"] is not None:
         b = np.asarray(opts["blackout_s"], dtype=float)
         if b.shape != (2,) or not np.all(np.isfinite(b)) or not b[0] < b[1]:
@@ -226,7 +251,9 @@ class CoarseEstimator:
 class Sensor:
     """The per-frame hooks :func:`aptrack.loop.simulate` calls: the blackout and the hand-over.
 
-    Built by :func:`make`; ``driver`` (T, runs) records which camera drove each frame.
+    Built by :func:`make`; ``driver`` (T, runs) records which camera drove each frame;
+    ``tracker`` is the loop's filter (None: the oracle), which ``handback: reinit`` restarts;
+    ``restarts`` (runs,) counts the restarts.
     """
 
     opts: dict[str, Any]
@@ -241,6 +268,8 @@ class Sensor:
     delay: int
     driver: NDArray[np.bool_] | None
     _centroids: dict[int, NDArray[np.float64]]
+    tracker: Any = None
+    restarts: NDArray[np.int64] | None = None
 
     def fine_seen(self, k: int, seen: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """The fine camera's gate (runs,) at frame k, with the blackout."""
@@ -277,7 +306,16 @@ class Sensor:
         # A current fix: the latest exposure to have arrived held the spot.
         latest = (k - self.delay) // self.every * self.every
         fix = self.estimator.fresh((latest - 0.5) * self.h)
-        coarse = self.rule.step(fed, fix.reshape(self.runs, A).all(axis=1))
+        rule = self.rule
+        # The first fed frame of a count on the coarse camera, after a track the tracker held
+        # (not the acquisition's first hand-over, which is a start already).
+        first = rule.coarse & fed & (rule.count == 0) & (rule.to_fine > 0)
+        coarse = rule.step(fed, fix.reshape(self.runs, A).all(axis=1))
+        if self.opts["handback"] == "reinit" and self.tracker is not None and first.any():
+            # This frame's update went into the stale state: the restarted filter hands over
+            # at the next fed frame, regain_frames - 1 fine frames before it takes the gimbal.
+            self.tracker.restart(np.repeat(first, A))
+            self.restarts += first
         self.driver[k] = coarse
         if not coarse.any():
             return angle, rate
@@ -328,6 +366,7 @@ def make(
         delay=opts["coarse_latency_frames"] * every,
         driver=np.zeros((n_frames, runs), dtype=bool) if two else None,
         _centroids={},
+        restarts=np.zeros(runs, dtype=np.int64),
     )
 
 

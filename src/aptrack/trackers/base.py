@@ -271,6 +271,24 @@ class Filter(ABC):
         """The mean carried ``dt`` s ahead by the tracker's own model; the filter is unchanged."""
         return self._extrapolate(float(dt))
 
+    def restart(self, runs: ArrayLike) -> None:
+        """Forget the state of the runs flagged in ``runs`` (runs,): a new hand-over follows.
+
+        Their next finite z is a hand-over as the first was: the prior about it, then its update.
+
+        What a filter has identified ((a, b) and its regressors) is kept: it describes the
+        target's motion, not where the track went wrong. The two-stage sensor's re-initialised
+        hand-back (:mod:`aptrack.twostage`) calls it when the fine camera regains the spot.
+        """
+        runs = np.asarray(runs, dtype=bool).reshape(-1) & self.live
+        if runs.any():
+            self._restart(runs)
+            self.live = self.live & ~runs
+            self._all_live = False
+
+    def _restart(self, runs: NDArray[np.bool_]) -> None:  # noqa: B027 (a hook, not abstract)
+        """Reset what the hand-over does not set for the flagged runs (a PF's weights)."""
+
     @abstractmethod
     def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
         """Set the prior of the runs flagged ``new`` about their z; make their prediction."""

@@ -169,6 +169,10 @@ class JointPF(Filter):
         self.prediction = np.where(runs, pred, self.prediction)
         self.spread = np.where(runs, spread, self.spread)
 
+    def _restart(self, runs: NDArray[np.bool_]) -> None:
+        # The hand-over redraws the whole particle, (a, b) included: here they are state.
+        self.logw = np.where(runs[:, None], -np.log(self.N), self.logw)
+
     def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
         x0 = self._prior.copy()
         x0[..., 0] += np.where(new, z, 0.0)[:, None]

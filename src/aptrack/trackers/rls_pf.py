@@ -212,6 +212,9 @@ class NumpyPF(_PFBase):
         self.prediction = np.where(runs, pred, self.prediction)
         self.spread = np.where(runs, spread, self.spread)
 
+    def _restart(self, runs: NDArray[np.bool_]) -> None:
+        self.logw = np.where(runs[:, None], -np.log(self.N), self.logw)
+
     def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
         self.x = np.where(new[:, None, None], self._prior_particles(new, z), self.x)
         for s in np.flatnonzero(new):
@@ -330,6 +333,13 @@ class NumbaPF(_PFBase):
     def info(self) -> dict[str, Any]:
         """Diagnostics per run: resampling events, underflow fallbacks, rescues, re-inits."""
         return _counters(self.state.counts)
+
+    def _restart(self, runs: NDArray[np.bool_]) -> None:
+        # The hand-over sets the particles; the weights (kept with their sum) start uniform.
+        st = self.state
+        for s in np.flatnonzero(runs):
+            st.W[st.wc[s]] = 1.0 / self.N
+            st.st[s, self._k.S_WSUM] = 1.0
 
     def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
         st = self.state
