@@ -229,3 +229,41 @@ def test_the_hand_back_table_sets_reinit_beside_resume_without_the_oracle():
     assert "out of lock / s -0.3 (gap, still, rls_pf)" in airborne_report.handback_text(rows)
     only = [r for r in rows if r["handback"] == "reinit"]
     assert airborne_report.handback_rows(only) == [] and airborne_report.handback_text(only) == ""
+
+
+def test_the_line_of_sights_jitter_above_a_frequency_is_the_spectrums_part_above_it():
+    p = {**airborne.PLATFORMS["aircraft"], "wander_mrad": 0.0, "lines": []}
+    total = airborne.los_rms(p, H, 3000, "encoder")
+    # Encoder mode passes the base below the servo's bandwidth: 30 urad broadband on 5-200 Hz,
+    # of which the servo's 1 kHz Nyquist keeps all; above 100 Hz about half the band's power
+    # (the load's inertia rejects little at 5 Hz and more above).
+    above = airborne.los_rms(p, H, 3000, "encoder", f_min=100.0)
+    assert airborne.los_rms(p, H, 3000, "encoder", f_min=0.0) == total
+    assert airborne.los_rms(p, H, 3000, "encoder", f_min=250.0) == 0.0
+    assert 0.0 < above < total
+    below = np.sqrt(total**2 - above**2)
+    assert below == pytest.approx(airborne.los_rms(
+        {**p, "vibration_band_hz": [5.0, 100.0], "vibration_urad": 30.0 * np.sqrt(95 / 195)},
+        H, 3000, "encoder"), rel=0.05)
+
+
+def test_the_sweep_table_reads_every_point(tmp_path):
+    from aptrack import airborne_report, store
+
+    cfg = config.load(config.DEFAULT_CONFIG)
+    assert "none in this config" in airborne_report.sweeps_text(cfg, tmp_path)
+    cfg["airborne"]["sweeps"] = {"bandwidth": [{"loop.bandwidth_hz": 2.0},
+                                               {"loop.bandwidth_hz": 10.0}]}
+    for i, (lo, hi) in enumerate([(1.1, 1.2), (0.8, 0.9)]):
+        base = tmp_path / "data" / "airborne" / "bandwidth"
+        base.mkdir(parents=True, exist_ok=True)
+        store.save_csv(base / f"{i}_ratios.csv", [_ratio("air", lo, hi)])
+        store.save_csv(base / f"{i}_indicators.csv", [
+            {"condition": "air", "tracker": "rls_pf", "indicator": "within_3db", "mean": 0.9,
+             "ci_low": 0.8, "ci_high": 1.0}])
+    table = airborne_report.sweep_rows(cfg, tmp_path)
+    assert [r["setting"] for r in table] == ["bandwidth_hz 2.0", "bandwidth_hz 10.0"]
+    assert [r["verdict"] for r in table] == ["PF better", "Kalman better"]
+    assert table[0]["rls_pf within 3 dB / %"].startswith("90")
+    assert table[0]["kalman within 3 dB / %"] == ""
+    assert "in 1 of the 2 points" in airborne_report.sweeps_text(cfg, tmp_path)

@@ -323,12 +323,13 @@ def los_rms(
     h: float,
     n_frames: int,
     stabilisation: str = "inertial",
+    f_min: float = 0.0,
     **params: Any,
 ) -> float:
     """The expected rms of the line of sight's disturbance per axis, rad.
 
     sqrt(sum |H|^2 S_b df) on the synthesis grid: what :func:`base_motion`'s ``jitter + frame``
-    has on average.
+    has on average; with ``f_min`` (Hz), the part of it at f > f_min only.
     """
     from . import loop
     duration = n_frames * h
@@ -337,7 +338,7 @@ def los_rms(
     f = np.arange(1, M + 1) / duration
     var = bin_variance(platform, f, 1.0 / duration)
     los = _response(paths(h, stabilisation, **params)["los"], f)
-    return float(np.sqrt(np.sum(np.abs(los) ** 2 * var)))
+    return float(np.sqrt(np.sum(np.where(f > f_min, np.abs(los) ** 2 * var, 0.0))))
 
 
 def rejection_rows(

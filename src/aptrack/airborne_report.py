@@ -310,9 +310,9 @@ def section(cfg: Mapping[str, Any], root: str | Path = ".") -> str:
     los = {r["stabilisation"]: float(r["los_rms_urad"]) for r in rej if r.get("stabilisation")}
     verdict_rows = verdicts(ratios)
     runs = ind[0]["runs"] if ind else "0"
-    h = float(cfg["scenario"]["h"])
     path = Path(root) / "data" / "airborne" / "handover.csv"
     handover = handover_text(cfg, read_csv(path)) if a.get("handover") else ""
+    sweeps = sweeps_text(cfg, root)
     text = f"""## The airborne terminal
 The paper's terminal is airborne; its test bed, and our closed loop, hold it still. Here the
 gimbal's base moves as the `{a["platform"]}` platform (`platforms` section): per axis, attitude
@@ -345,10 +345,90 @@ Gaussian beam of 1/e^2 half-angle {a["divergence_mrad"]:g} mrad, an outage being
 
 {_md_table(verdict_rows, ["condition", "indicator", "Kalman/PF [95% CI]", "verdict"])}
 {handover}
-Not built: a fast steering mirror. The mirror cannot be added cleanly to this loop: its job is
-the jitter above the gimbal's bandwidth, and the only sensor that could drive it here is the
-{1 / h:g} Hz fine camera, whose Nyquist frequency ({0.5 / h:g} Hz) lies below much of the
-vibration it would have to reject; a mirror needs a fine sensor of its own at kHz rates, a loop
-element this repository does not model.
-"""
+{sweeps}
+{mirror_text(cfg, rej)}"""
     return text
+
+
+def mirror_text(cfg: Mapping[str, Any], rej: Sequence[Mapping[str, str]]) -> str:
+    """Why the fast steering mirror is not built, with the jitter it would be for (from data)."""
+    h = float(cfg["scenario"]["h"])
+    above = {
+        r["stabilisation"]: (float(r["above_camera_urad"]), float(r["los_rms_urad"]),
+                             float(r["camera_ceiling_hz"]))
+        for r in rej
+        if r.get("stabilisation") and r.get("above_camera_urad") not in (None, "")
+    }
+    share = ""
+    if "inertial" in above:
+        hi, total, ceiling = above["inertial"]
+        share = (
+            f" On the stabilised (`inertial`) gimbal, {report.fmt(hi)} urad rms of the line of "
+            f"sight's {report.fmt(total)} urad lies above {ceiling:g} Hz (expected, per axis, "
+            f"before any tracker acts): that is what a mirror with a sensor of its own could "
+            f"take, against the {cfg['airborne']['divergence_mrad']:g} mrad beam of this study."
+        )
+    return f"""
+**Not built: a fast steering mirror.** A mirror's job is the jitter above the gimbal's
+bandwidth. Driven by the only fine sensor here, the {1 / h:g} Hz camera, its loop could reach no
+higher than the gimbal's own ({cfg["loop"]["bandwidth_hz"]:g} Hz, already at the sampled
+loop's ceiling of a tenth of the frame rate; the camera's Nyquist frequency is {0.5 / h:g} Hz),
+so it would add a second actuator with nothing new to act on. A mirror that helps needs a fine
+sensor of its own at kHz rates (a quadrant detector on the beacon), a loop element this
+repository does not model; that is why it is left out rather than added as an option that
+could only reproduce the gimbal.{share}
+"""
+
+
+def sweep_rows(cfg: Mapping[str, Any], root: str | Path = ".") -> list[dict[str, str]]:
+    """The ``airborne.sweeps`` points, from ``data/airborne/<sweep>/<point>_*.csv``.
+
+    Per point and condition: the Kalman / PF RMSE ratio, its verdict and each tracker's time
+    within 3 dB.
+    """
+    out = []
+    for sweep, points in (cfg["airborne"].get("sweeps") or {}).items():
+        for i, setting in enumerate(points):
+            base = Path(root) / "data" / "airborne" / sweep
+            ratios = verdicts([{**r, "sweep": "main"} for r in read_csv(
+                base / f"{i}_ratios.csv")])
+            within = {
+                (r["condition"], r["tracker"]): r
+                for r in read_csv(base / f"{i}_indicators.csv")
+                if r["indicator"] == "within_3db"
+            }
+            for r in ratios:
+                if r["indicator"] != "rmse":
+                    continue
+                row = {
+                    "sweep": sweep,
+                    "setting": ", ".join(f"{k.split('.')[-1]} {v}" for k, v in setting.items()
+                                         if not isinstance(v, list)),
+                    "condition": r["condition"],
+                    "Kalman/PF RMSE [95% CI]": r["Kalman/PF [95% CI]"],
+                    "verdict": r["verdict"],
+                }
+                for v in ("rls_pf", "kalman"):
+                    w = within.get((r["condition"], v))
+                    row[f"{v} within 3 dB / %"] = "" if w is None else report.with_ci(
+                        100 * float(w["mean"]), 100 * float(w["ci_low"]),
+                        100 * float(w["ci_high"]))
+                out.append(row)
+    return out
+
+
+def sweeps_text(cfg: Mapping[str, Any], root: str | Path = ".") -> str:
+    """The sweeps' paragraph and table; what runs them when the config has none."""
+    table = sweep_rows(cfg, root)
+    if not table:
+        return (
+            "\n**Sweeps over the vibration level, the attitude wander and the servo bandwidth**: "
+            "none in this config (`airborne.sweeps`; config/large.yaml runs them).\n"
+        )
+    changed = sum(r["verdict"] != "PF better" for r in table)
+    return f"""
+**Sweeps** (`airborne.sweeps`: each point reruns the study, still and moving, on the same runs;
+the vibration's lines scale with its broadband level). The PF's RMSE is the smaller one (the
+ratio's interval above 1) in {len(table) - changed} of the {len(table)} points and conditions:
+
+{_md_table(table, list(table[0]))}"""

@@ -138,16 +138,31 @@ def rejection(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
     return airborne.rejection_rows(cfg["platforms"][name], float(cfg["scenario"]["h"]), **opts)
 
 
+#: The highest bandwidth a loop closed on the fine camera can have, as a fraction of its frame
+#: rate: the config's ceiling for a sampled loop (loop.bandwidth_hz's reason), which the
+#: gimbal's servo sits at already. A fast steering mirror driven by the same camera could not
+#: go beyond it; what lies above it is what a mirror with a sensor of its own would be for.
+CAMERA_LOOP_CEILING = 0.1
+
+
 def los_rms_rows(cfg: Mapping[str, Any], n_frames: int) -> list[dict[str, Any]]:
-    """The expected line-of-sight disturbance rms per mode (urad), before any tracker acts."""
+    """The expected line-of-sight disturbance rms per mode (urad), before any tracker acts.
+
+    ``los_rms_urad``: all of it; ``above_camera_urad``: its part above
+    :data:`CAMERA_LOOP_CEILING` times the frame rate (column ``camera_ceiling_hz``).
+    """
     name = cfg["airborne"]["platform"]
     opts = _servo_options(cfg)
     h = float(cfg["scenario"]["h"])
+    ceiling = CAMERA_LOOP_CEILING / h
+    p = cfg["platforms"][name]
     return [
         {
             "stabilisation": mode,
-            "los_rms_urad": 1e6
-            * airborne.los_rms(cfg["platforms"][name], h, n_frames, mode, **opts),
+            "los_rms_urad": 1e6 * airborne.los_rms(p, h, n_frames, mode, **opts),
+            "above_camera_urad": 1e6
+            * airborne.los_rms(p, h, n_frames, mode, f_min=ceiling, **opts),
+            "camera_ceiling_hz": ceiling,
         }
         for mode in airborne.STABILISATION
     ]
