@@ -138,7 +138,9 @@ airborne:  # the full moving-base matrix: every closed-loop variant, every stabi
     duration_s: 120.0  # the whole path: a spot lost by a single camera stays lost for the rest of it
     conditions: [still, inertial, feedforward, encoder]  # the still base and every mode on the aircraft
     variants: [rls_pf, kalman, kalman_tuned, rls_pf_plain, oracle]  # the paper's pair, the tuned baseline, the PF without its re-initiation (a resumed tracker with no gate of its own), the oracle
-    cases:  # as in config/config.yaml, plus a short blackout and a longer one
+    handbacks: [reinit, resume]  # as in config/config.yaml: the re-initialised default beside the resumed state
+    cases:  # as in config/config.yaml, plus the plain start, a short blackout and a longer one
+      plain: {}  # Tab. 1's own start (1 mrad offset, no blackout): the trackers on the whole path with and without the two-stage sensor
       offset: {loop.initial_offset: 1.5e-2}  # 21 mrad radial, inside the coarse field only
       blackout: {loop.blackout_s: [5.0, 6.0]}  # 1 s hidden once tracking has settled
       short_blackout: {loop.blackout_s: [5.0, 5.3]}  # 0.3 s: the tracker's coast should bridge it
