@@ -1,9 +1,11 @@
 """The link figure of the airborne study (:mod:`aptrack.airborne_study`), beside Tab. 1.
 
 For every tracker and condition (the base still, and moving under each stabilisation mode): the
-fraction of the time the received power of the stated Gaussian beam stays within 3 dB of its
-peak, and the longest outage, means over the paired runs with their confidence intervals. The
-numbers are the study's rows; nothing is computed here.
+fraction of the time the received power of the stated Gaussian beam falls beyond 3 dB of its
+peak (100% minus the time within, on a symmetric-log axis: a good tracker is out for a fraction
+of a percent, a lost one for most of the run, and both must be readable), and the longest
+outage, means over the paired runs with their confidence intervals. The numbers are the study's
+rows; nothing is computed here but that complement.
 """
 
 from __future__ import annotations
@@ -22,9 +24,11 @@ from matplotlib.figure import Figure
 plt.rcParams["svg.hashsalt"] = "aptrack"
 
 PANELS = (
-    ("within_3db", "time within 3 dB of the peak", 100.0, "%"),
+    ("within_3db", "time beyond 3 dB of the peak", 100.0, "%"),
     ("longest_outage_s", "longest outage", 1.0, "s"),
 )
+#: Below this (%) the outage axis is linear: a hundredth of a percent is 0.12 s of the 120 s path.
+LINEAR_BELOW_PERCENT = 0.01
 
 
 def link_figure(rows: Sequence[Mapping[str, str]], cfg: Mapping[str, Any]) -> Figure:
@@ -63,6 +67,8 @@ def link_figure(rows: Sequence[Mapping[str, str]], cfg: Mapping[str, Any]) -> Fi
                 if r is None:
                     continue
                 m, lo, hi = (float(r[k]) * scale for k in ("mean", "ci_low", "ci_high"))
+                if ind == "within_3db":  # the complement: time beyond the threshold
+                    m, lo, hi = scale - m, scale - hi, scale - lo
                 y = i + (j - (len(conds) - 1) / 2) * 0.8 / max(len(conds), 1)
                 err = [[max(m - lo, 0.0)], [max(hi - m, 0.0)]] if np.isfinite(lo + hi) else None
                 ax.errorbar(
@@ -77,7 +83,11 @@ def link_figure(rows: Sequence[Mapping[str, str]], cfg: Mapping[str, Any]) -> Fi
                     label=cond if i == 0 else None,
                 )
         # A t interval on few runs can leave the possible range: the axis shows what can happen.
-        ax.set_xlim(0, 100) if ind == "within_3db" else ax.set_xlim(left=0)
+        if ind == "within_3db":
+            ax.set_xscale("symlog", linthresh=LINEAR_BELOW_PERCENT)
+            ax.set_xlim(0, 100)
+        else:
+            ax.set_xlim(left=0)
         ax.set_xlabel(f"{label} ({unit})")
         ax.grid(axis="x", lw=0.4, alpha=0.5)
     axes[0].set_yticks(range(len(trackers)), trackers)

@@ -575,7 +575,8 @@ def airborne(ctx: Context) -> list:
     out: list = []
     if ctx.cfg.get("airborne"):
         out.append(Figure("**The link's view** of every tracker, the platform still and moving: "
-                          "time within 3 dB of the peak and the longest outage.",
+                          "time beyond 3 dB of the peak (a symmetric-log axis) and the "
+                          "longest outage.",
                           path="figures/airborne_link.png"))
     out.append(intro)
     if rest.strip():
