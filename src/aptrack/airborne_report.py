@@ -4,7 +4,11 @@
 files (``data/airborne/<sweep>/<point>_{indicators,ratios,rejection}.csv``,
 :mod:`aptrack.airborne_study`); the notebook displays it and the link figure. The words are
 generated from the numbers; the claim row says whether the paper's comparison (Kalman / PF
-RMSE) survives on the moving base, by the paired ratio's interval.
+RMSE) survives on the moving base, by the paired ratio's interval (:func:`claim_row` is that
+row of the report's claims table). It also sets the two-stage sensor's hand-backs side by side
+(``data/airborne/handover.csv``), tabulates the ``airborne.sweeps`` points
+(``data/airborne/<sweep>/<point>_*.csv``) and says, with the line of sight's jitter above the
+camera loop's ceiling, why no fast steering mirror is built.
 """
 
 from __future__ import annotations
