@@ -277,7 +277,8 @@ class Filter(ABC):
         Their next finite z is a hand-over as the first was: the prior about it, then its update.
 
         What a filter has identified ((a, b) and its regressors) is kept: it describes the
-        target's motion, not where the track went wrong. The two-stage sensor's re-initialised
+        target's motion, not where the track went wrong (a joint PF, whose (a, b) are
+        particles of its state, redraws them with it). The two-stage sensor's re-initialised
         hand-back (:mod:`aptrack.twostage`) calls it when the fine camera regains the spot.
         """
         runs = np.asarray(runs, dtype=bool).reshape(-1) & self.live
