@@ -746,6 +746,77 @@ rule fig3:
         " > {log:q} 2>&1"
 
 
+# The report's heavy parts run as their own jobs, beside the others, so that the report job at
+# the end only assembles: the servo's summary and figures, the identified (a, b), the timings.
+
+
+rule servo:
+    input:
+        code("experiment.py", "loop.py", "loop_plots.py", "plots.py"),
+    output:
+        summary="data/closed/servo.json",
+        diagram="figures/loop_diagram.png",
+        diagram_svg="figures/loop_diagram.svg",
+        response="figures/servo_response.png",
+        response_svg="figures/servo_response.svg",
+    params:
+        cfg=sections("loop", "platforms", "scenario", "figures"),
+    log:
+        "logs/servo.log",
+    benchmark:
+        "logs/benchmarks/servo.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack servo --diagram {output.diagram:q} --response {output.response:q}"
+        " --out {output.summary:q} > {log:q} 2>&1"
+
+
+rule identified:
+    input:
+        code("evaluate.py", "plots.py", "scenario.py"),
+        track="data/tracks/rls_pf.npz",
+        measurements="data/measurements.npz",
+        scenario="data/scenario.csv",
+    output:
+        bias="data/identification_bias.json",
+        figure="figures/identified_ab.png",
+        svg="figures/identified_ab.svg",
+    params:
+        cfg=sections("scenario", "trackers", "figures"),
+    log:
+        "logs/identified.log",
+    benchmark:
+        "logs/benchmarks/identified.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack identified --track {input.track:q}"
+        " --measurements {input.measurements:q} --scenario {input.scenario:q}"
+        " --figure {output.figure:q} --out {output.bias:q} > {log:q} 2>&1"
+
+
+rule cost:
+    input:
+        code("speed.py", "baselines.py", "trackers"),
+        trajectories=lambda w: expand(
+            "data/trajectories/{name}/measurements.npz", name=TRAJECTORIES
+        ),
+    output:
+        "report/cost.json",
+    params:
+        cfg=sections("variants", "trackers", "scenario", "trajectories"),
+    log:
+        "logs/cost.log",
+    benchmark:
+        "logs/benchmarks/cost.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack cost --trajectories {input.trajectories:q} --out {output:q}"
+        " > {log:q} 2>&1"
+
+
 rule report:
     input:
         code("report.py", "notebooks/report.py"),
@@ -758,6 +829,9 @@ rule report:
         closed_indicators="data/closed/indicators.csv",
         closed_ratios="data/closed/ratios.csv",
         closed_fig4="figures/fig4_closed.png",
+        servo=rules.servo.output,
+        identified=rules.identified.output,
+        cost="report/cost.json",
         airborne=lambda w: (
             [*AIRBORNE_FILES["indicators"], *AIRBORNE_FILES["ratios"],
              *AIRBORNE_FILES["rejection"], "figures/airborne_link.png", *HANDOVER]

@@ -78,4 +78,6 @@ def test_a_script_outside_the_package_gives_what_it_imports():
         deps.module_name(Path(f))
         for f in deps.files("notebooks/report.py", base=REPO, stop=STOP)
     }
-    assert {"aptrack.report", "aptrack.plots", "aptrack.speed"} <= names
+    assert {"aptrack.report", "aptrack.narrative", "aptrack.realmotion"} <= names
+    # The report times nothing and draws no figure itself: its jobs (cost, servo) do.
+    assert not {"aptrack.speed", "aptrack.plots"} & names

@@ -223,6 +223,9 @@ def test_figure_setting_reruns_only_figures_and_report(built, tmp_path):
         "airborne_figure",
         # The identification study draws its figure in its own (one, seconds-long) job.
         "identification",
+        # The report's figures of the servo and the identified (a, b).
+        "servo",
+        "identified",
         "report",
     }
 
@@ -266,6 +269,9 @@ EVERYTHING = {
     "baseline_ratios",
     "forest",
     "identification",
+    "servo",
+    "identified",
+    "cost",
     "report",
     *REAL_MOTION,
 }
@@ -311,7 +317,7 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     edit("plots.py")
     assert planned() == {
         "fig3", "fig4", "fig4_closed", "forest", "trajectory_figure", "airborne_figure",
-        "identification", "report",
+        "identification", "servo", "identified", "report",
     }
     settle()
     edit("particle.py")
@@ -336,6 +342,11 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
         "forest",
         "airborne_handover",
         "identification",
+        # The servo's module (loop) and the cost's (speed) import the trackers; the identified
+        # (a, b) are read from the rls_pf's tracks.
+        "servo",
+        "identified",
+        "cost",
         "report",
         # The real-motion rules' modules (realmotion, experiment) import the trackers, so
         # particle.py too.

@@ -12,8 +12,9 @@ import argparse
 import math
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from . import config as config_mod
 from .store import atomic_path
@@ -412,6 +413,59 @@ def _cmd_fig3(args: argparse.Namespace, cfg: dict) -> None:
     _save_figure(plots.fig3_trajectory(scn), args.out, cfg)
 
 
+def _write_json(path: str | Path, data: Mapping[str, Any]) -> None:
+    """``data`` as sorted, indented JSON, written atomically (inf and NaN as JSON's extensions)."""
+    import json
+
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(data, sort_keys=True, indent=1) + "\n")
+
+
+def _cmd_servo(args: argparse.Namespace, cfg: dict) -> None:
+    """The closed loop's servo: its summary (JSON), block diagram and Bode/step figure."""
+    from . import experiment, loop, loop_plots
+
+    opts = experiment.loop_options(cfg)
+    h = cfg["scenario"]["h"]
+    _save_figure(loop_plots.block_diagram(**opts), args.diagram, cfg)
+    _save_figure(loop_plots.bode_and_step(h, **opts), args.response, cfg)
+    _write_json(args.out, loop.servo_summary(h, **opts))
+
+
+def _cmd_identified(args: argparse.Namespace, cfg: dict) -> None:
+    """The identified (a, b) of the open-loop PF as a figure, and the raw-sample LS bias."""
+    from . import evaluate, plots, scenario, store
+
+    meas = store.load_npz(args.measurements)
+    params = store.load_npz(args.track)["params"].astype(float)
+    scn = scenario.load(args.scenario, cfg["scenario"])
+    fig = plots.fig_identification(meas["t"], evaluate.identified_bands(params),
+                                   scn.segment_starts, cfg["trackers"]["a_bounds"])
+    _save_figure(fig, args.figure, cfg)
+    _write_json(args.out, evaluate.errors_in_variables(meas["z"], meas["truth"],
+                                                       cfg["scenario"]["h"]))
+
+
+def _cmd_cost(args: argparse.Namespace, cfg: dict) -> None:
+    """The cost per step of every variant, filterpy's filters and the PF on each trajectory.
+
+    Timings are not data: they go to the report's own folder, never under data/.
+    """
+    from . import baselines, speed, store
+
+    out: dict[str, Any] = {
+        "trackers": speed.cost_table(cfg, list(cfg["variants"])),
+        "filterpy": baselines.filterpy_step_costs(cfg["scenario"]["h"]),
+    }
+    # The folder of each trajectory's measurements names it; no trajectory: an empty argument.
+    paths = [p for p in args.trajectories if p]
+    if paths:
+        out["trajectories"] = speed.trajectory_costs(
+            cfg, {Path(p).parent.name: store.load_npz(p)["z"] for p in paths}
+        )
+    _write_json(args.out, out)
+
+
 def _cmd_baseline_ratios(args: argparse.Namespace, cfg: dict) -> None:
     from . import evaluate, store
 
@@ -593,6 +647,9 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "baseline-ratios": (_cmd_baseline_ratios, "every tracker's paired ratios against rls_pf"),
     "forest": (_cmd_forest, "draw one of the report's forest plots (PNG and SVG) of ratios"),
     "report": (_cmd_report, "execute the report notebook into self-contained HTML"),
+    "servo": (_cmd_servo, "the closed loop's servo: summary, block diagram, Bode and step"),
+    "identified": (_cmd_identified, "the identified (a, b) figure and the regression's bias"),
+    "cost": (_cmd_cost, "time every tracker per step (for the report; timings, not data)"),
     "compile": (_cmd_compile, "compile the numba kernels into their cache (before parallel jobs)"),
     "trajectory": (_cmd_trajectory, "sample one trajectory of the config at the frame rate"),
     "trajectory-measure": (_cmd_trajectory_measure, "a trajectory's paired sensor-noise runs"),
@@ -702,6 +759,23 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
     "tab1": [("--open", _REQ), ("--closed", _REQ), ("--out", _REQ)],
     "fig4": [("--data", {**_REQ, "help": "Fig. 4 bands .npz"}), ("--out", _PNG)],
     "fig3": [("--scenario", {**_REQ, "help": "scenario CSV"}), ("--out", _PNG)],
+    "servo": [
+        ("--diagram", {**_PNG, "help": "block diagram PNG (the SVG goes beside it)"}),
+        ("--response", {**_PNG, "help": "Bode and step PNG (the SVG goes beside it)"}),
+        ("--out", {**_REQ, "help": "servo summary JSON to write"}),
+    ],
+    "identified": [
+        ("--track", {**_REQ, "help": "the open-loop rls_pf tracks .npz"}),
+        ("--measurements", _REQ),
+        ("--scenario", {**_REQ, "help": "scenario CSV"}),
+        ("--figure", _PNG),
+        ("--out", {**_REQ, "help": "the regression's bias as JSON"}),
+    ],
+    "cost": [
+        ("--trajectories", {"nargs": "*", "default": [],
+                            "help": "each trajectory's measurements .npz (its folder names it)"}),
+        ("--out", {**_REQ, "help": "JSON of timings to write (not under data/)"}),
+    ],
     "baseline-ratios": [
         ("--runs", {**_REQ, "help": "per-run indicators .npz (the metrics stage's)"}),
         ("--out", {**_REQ, "help": "ratio CSV to write"}),

@@ -490,6 +490,21 @@ def _check_points(cfg: Mapping[str, Any], section: str, sweeps: Mapping[str, Any
                 raise ConfigError(where, f"{err.key}: {err.problem}") from None
 
 
+def _parse(text: str) -> Any:
+    """YAML ``text``, parsed by libyaml where PyYAML has it.
+
+    Every job parses the config, and the pure-Python parser costs tens of ms a time; a syntax
+    error is re-parsed by the pure-Python parser, whose messages say what it expected.
+    """
+    loader = getattr(yaml, "CSafeLoader", None)
+    if loader is not None:
+        try:
+            return yaml.load(text, Loader=loader)
+        except yaml.YAMLError:
+            pass
+    return yaml.safe_load(text)
+
+
 def _read(path: str | Path) -> dict:
     """Parse one config file (not yet validated)."""
     path = Path(path)
@@ -499,7 +514,7 @@ def _read(path: str | Path) -> dict:
     except OSError as exc:
         raise ConfigError(name, f"cannot read the file ({exc.strerror})") from None
     try:
-        cfg = yaml.safe_load(text)
+        cfg = _parse(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

@@ -31,6 +31,24 @@ from . import report
 from .report import HTML, table, with_ci
 
 #: What the report's own elements look like: folded parts and figures, in nbconvert's page.
+#: What the pipeline's report-side jobs write and the sections read: the servo (its summary, block
+#: diagram and responses), the identified (a, b) and the regression's bias, and the timings of
+#: the cost section (not data: they differ run to run, so they stay out of data/).
+SERVO = "data/closed/servo.json"
+LOOP_DIAGRAM = "figures/loop_diagram.png"
+SERVO_RESPONSE = "figures/servo_response.png"
+IDENTIFIED = "figures/identified_ab.png"
+BIAS = "data/identification_bias.json"
+COST = "report/cost.json"
+
+
+def _read_json(path: str) -> Any:
+    """A JSON file of the pipeline (inf and NaN as Python writes them)."""
+    import json
+
+    return json.loads(Path(path).read_text())
+
+
 STYLE = """<style>
 .aptrack-section summary { cursor: pointer; }
 .aptrack-section summary > h2, .aptrack-section summary > h3 { display: inline; }
@@ -183,9 +201,7 @@ class Context:
     @cached_property
     def eiv(self) -> dict[str, float]:
         """The raw-sample regression's bias (:func:`aptrack.evaluate.errors_in_variables`)."""
-        from . import evaluate
-
-        return evaluate.errors_in_variables(self.meas["z"], self.meas["truth"], self.h)
+        return _read_json(BIAS)
 
     @cached_property
     def real_motion(self):
@@ -453,11 +469,7 @@ def tuned(ctx: Context) -> list:
 
 def closed_loop(ctx: Context) -> list:
     """The closed loop: its sweeps, findings, block diagram, servo and every tracker."""
-    from . import experiment, loop, loop_plots, plots
-
-    opts = experiment.loop_options(ctx.cfg)
-    servo = loop.servo_summary(ctx.h, **opts)
-    dpi = ctx.cfg["figures"]["dpi"]
+    servo = _read_json(SERVO)
     sweep_rows = report.loop_sweep_rows(ctx.all_summary, ctx.all_ratios, ctx.axis)
     den, num = ctx.cfg["loop"]["sweep_variants"][:2]
     out: list[Any] = [
@@ -478,15 +490,13 @@ def closed_loop(ctx: Context) -> list:
         "within rate and acceleration limits, after a start-up hold from an initial offset. "
         "The camera's noise is the open loop's measurement noise of the same runs (paired). "
         "`oracle` commands the true angle and rate through the same servo.",
-        Figure("**The pointing loop.**",
-               png=plots.png_bytes(loop_plots.block_diagram(**opts), dpi=dpi)),
+        Figure("**The pointing loop.**", path=LOOP_DIAGRAM),
         Details(
             "The gimbal servo: design, margins, Bode and step response",
             [table(report.servo_rows(servo), ["quantity", "value"],
                    caption="The gimbal servo at the config's settings "
                    "(aptrack.loop.servo_summary)"),
-             Figure("**The servo's frequency and step responses.**",
-                    png=plots.png_bytes(loop_plots.bode_and_step(ctx.h, **opts), dpi=dpi))],
+             Figure("**The servo's frequency and step responses.**", path=SERVO_RESPONSE)],
         ),
         Details(
             "Every tracker in both loops",
@@ -525,15 +535,9 @@ def closed_loop(ctx: Context) -> list:
 
 def identification(ctx: Context) -> list:
     """The identified (a, b) and the raw-sample regression's bias."""
-    from . import evaluate, plots
-
-    bands = evaluate.identified_bands(ctx.tracks["rls_pf"]["params"].astype(float))
-    fig = plots.fig_identification(ctx.meas["t"], bands, ctx.scn.segment_starts,
-                                   ctx.cfg["trackers"]["a_bounds"])
     return [
         Figure("**The identified (a, b)** the PF used (open loop): median and 5-95% band over "
-               "runs, per axis; dotted: segment joins.",
-               png=plots.png_bytes(fig, dpi=ctx.cfg["figures"]["dpi"])),
+               "runs, per axis; dotted: segment joins.", path=IDENTIFIED),
         report.eiv_text(ctx.eiv),
         rls_memory_text(ctx.cfg),
     ]
@@ -702,12 +706,10 @@ def sensitivity(ctx: Context) -> list:
 
 
 def cost(ctx: Context) -> list:
-    """The cost per step, measured while the report is built."""
-    from . import baselines, speed, store
-
+    """The cost per step, measured by the pipeline's ``cost`` job (``report/cost.json``)."""
     cfg, h = ctx.cfg, ctx.h
-    costs = speed.cost_table(cfg, list(cfg["variants"]))
-    fp = baselines.filterpy_step_costs(h)
+    measured = _read_json(COST)
+    fp = measured["filterpy"]
     folded: list[Any] = [
         table(
             [{"filterpy filter": k, "us per step": f"{1e6 * v:.1f}",
@@ -718,13 +720,8 @@ def cost(ctx: Context) -> list:
             "modes)",
         )
     ]
-    rm = ctx.real_motion
-    if rm is not None:
-        names = [r["trajectory"] for r in rm["statistics"]]
-        rm_costs = speed.trajectory_costs(
-            cfg,
-            {n: store.load_npz(f"data/trajectories/{n}/measurements.npz")["z"] for n in names},
-        )
+    rm_costs = measured.get("trajectories")
+    if rm_costs:
         folded.append(table(
             [{**r, "ns_per_particle_step": f"{r['ns_per_particle_step']:.2f}"} for r in rm_costs],
             {"trajectory": "trajectory", "steps": "steps", "series": "series (runs x axes)",
@@ -732,9 +729,11 @@ def cost(ctx: Context) -> list:
             caption="The PF (rls_pf) batched on each trajectory's own measurements: the frames "
             "around its largest change of rate (goal: at most 10 ns per particle-step)",
         ))
+    costs = measured["trackers"]
     return [
-        "Measured while this report was built, on this machine (`aptrack.speed`; `make bench` "
-        "gives the fuller picture), with filterpy's own filters beside them: the paper "
+        "Measured while this report was built, on this machine (`aptrack.speed`, by the "
+        "pipeline's `cost` job, which may share the machine with another job; `make bench` "
+        "gives the fuller picture, alone), with filterpy's own filters beside them: the paper "
         "dismisses IMM as too heavy for real time. The real-time factor is the processing time "
         "per second of data on one series at the config's sampling period: a tracker keeps up "
         "with its sensor when it is below 1. Batched is the Monte Carlo path (several runs at "
@@ -885,12 +884,12 @@ SECTIONS: list[Section] = [
     Section("tuned", "A tuned-fair baseline", tuned,
             sources=("data/tuning.csv", "data/ratios.csv")),
     Section("closed-loop", "The closed pointing loop", closed_loop,
-            sources=("data/closed/indicators.csv", "data/closed/ratios.csv",
+            sources=("data/closed/indicators.csv", "data/closed/ratios.csv", SERVO,
                      "data/indicators.csv", "data/ratios.csv (sweep loop_*)")),
     Section("airborne", "The airborne terminal: a moving base and the link", airborne,
             sources=("data/airborne/",)),
     Section("identification", "Identification diagnostics", identification,
-            sources=("data/tracks/rls_pf.npz", "data/measurements.npz")),
+            sources=("data/tracks/rls_pf.npz", "data/measurements.npz", BIAS)),
     Section("identification-study", "Identification given its best chance",
             identification_study, sources=("data/identification/",)),
     Section("real-motion", "Real motion", real_motion,
@@ -899,7 +898,7 @@ SECTIONS: list[Section] = [
             sources=("data/indicators.csv", "data/ratios.csv (sweep faults)")),
     Section("sensitivity", "Sensitivity to the open choices", sensitivity,
             sources=("data/indicators.csv", "data/ratios.csv")),
-    Section("cost", "Cost per step", cost),
+    Section("cost", "Cost per step", cost, sources=(COST,)),
     Section("hard", "What was hard", hard),
     Section("experiment", "The experiment (Sec. 3, Fig. 3)", experiment_section,
             sources=("data/scenario.csv",)),
