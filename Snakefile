@@ -805,7 +805,7 @@ rule cost:
     output:
         "report/cost.json",
     params:
-        cfg=sections("variants", "trackers", "scenario", "trajectories"),
+        cfg=sections("variants", "trackers", "scenario", "trajectories", "cost"),
     log:
         "logs/cost.log",
     benchmark:

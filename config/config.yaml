@@ -258,3 +258,8 @@ identification:  # the identification study (aptrack.idstudy, one job): eq. (10)
 
 figures:
   dpi: 150  # resolution of the PNG figures (the SVGs are vector)
+cost:  # the report's cost section (the cost job): the size of each timing
+  steps: 1000  # frames per timed series: a per-step median over many frames, since one frame's time is timer noise at microseconds
+  batch: 20  # runs filtered at once for the batched figure: the Monte Carlo path's batching
+  trajectory_steps: 3000  # frames of each trajectory timed (60 s at 50 Hz), centred on its largest change of rate, where the PF resamples most
+  trajectory_runs: 10  # runs of each trajectory timed, both axes: a batch as the pipeline runs it

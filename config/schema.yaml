@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: aptrack configuration (config/config.yaml). Non-finite numbers are rejected by aptrack.config before this schema is applied. The trackers' part (method names, options) is config/trackers.schema.yaml, generated from the tracker registry by `python -m aptrack schema`.
 type: object
 additionalProperties: false
-required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, loop, metrics, sweeps, faults, figures]
+required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, loop, metrics, sweeps, faults, figures, cost]
 # trajectories and real_motion are optional: a config without them runs the paper's experiment only
 $defs:
   pair:
@@ -526,3 +526,13 @@ properties:
     required: [dpi]
     properties:
       dpi: {type: integer, minimum: 10, maximum: 1200}
+  cost:
+    description: the report's cost section (the cost job, aptrack.speed)
+    type: object
+    additionalProperties: false
+    required: [steps, batch, trajectory_steps, trajectory_runs]
+    properties:
+      steps: {type: integer, minimum: 20}
+      batch: {type: integer, minimum: 1}
+      trajectory_steps: {type: integer, minimum: 20}
+      trajectory_runs: {type: integer, minimum: 1}

@@ -72,6 +72,8 @@ def tiny_config(base: dict) -> dict:
     ident["control"] = {**ident["control"], "runs": 2, "duration_s": 20}
     cfg["airborne"] = {**cfg["airborne"], "runs": 2}  # the moving base on both runs
     cfg["airborne"]["handover"] = {**cfg["airborne"]["handover"], "runs": 2}
+    # The cost section's timings on short series: the job runs, in a second or two.
+    cfg["cost"] = {"steps": 50, "batch": 2, "trajectory_steps": 50, "trajectory_runs": 1}
     return cfg
 
 

@@ -453,15 +453,18 @@ def _cmd_cost(args: argparse.Namespace, cfg: dict) -> None:
     """
     from . import baselines, speed, store
 
+    size = cfg["cost"]
     out: dict[str, Any] = {
-        "trackers": speed.cost_table(cfg, list(cfg["variants"])),
-        "filterpy": baselines.filterpy_step_costs(cfg["scenario"]["h"]),
+        "trackers": speed.cost_table(cfg, list(cfg["variants"]), steps=size["steps"],
+                                     batch=size["batch"]),
+        "filterpy": baselines.filterpy_step_costs(cfg["scenario"]["h"], steps=size["steps"]),
     }
     # The folder of each trajectory's measurements names it; no trajectory: an empty argument.
     paths = [p for p in args.trajectories if p]
     if paths:
         out["trajectories"] = speed.trajectory_costs(
-            cfg, {Path(p).parent.name: store.load_npz(p)["z"] for p in paths}
+            cfg, {Path(p).parent.name: store.load_npz(p)["z"] for p in paths},
+            steps=size["trajectory_steps"], runs=size["trajectory_runs"],
         )
     _write_json(args.out, out)
 

@@ -716,8 +716,8 @@ def cost(ctx: Context) -> list:
               "real-time factor": f"{v / h:.4f}"} for k, v in fp.items()],
             ["filterpy filter", "us per step", "real-time factor"],
             caption=f"filterpy 2.0's own filters on one series, predict + update per step at "
-            f"h = {h:g} s (KalmanFilter: the kalman's model; IMMEstimator: the imm's two "
-            "modes)",
+            f"h = {h:g} s, {cfg['cost']['steps']} steps (KalmanFilter: the kalman's model; "
+            "IMMEstimator: the imm's two modes)",
         )
     ]
     rm_costs = measured.get("trajectories")
@@ -743,9 +743,10 @@ def cost(ctx: Context) -> list:
             report.cost_rows(costs),
             ["tracker", "us per step", "real-time factor", "us per run-step, batched",
              "ns per particle-step"],
-            caption=f"One series of up to 1000 steps at h = {h:g} s, N = "
+            caption=f"One series of up to {cfg['cost']['steps']} steps at h = {h:g} s, N = "
             f"{cfg['trackers']['n_particles']} particles unless the variant sets its own; "
-            "batched: up to 20 runs at once (fewer steps and runs for a PF of many particles)",
+            f"batched: up to {cfg['cost']['batch']} runs at once (fewer steps and runs for a PF "
+            "of many particles; `cost`)",
         ),
         Details("filterpy's filters and the PF on each trajectory", folded),
     ]
