@@ -19,8 +19,12 @@ from snakemake.utils import min_version, validate
 
 from aptrack import config as aptrack_config
 from aptrack import deps as aptrack_deps
+from aptrack import scheduling as aptrack_scheduling
 
 min_version("9.0")
+
+# Snakemake 9 re-scans the waiting jobs ever more often as a run goes on (aptrack.scheduling).
+aptrack_scheduling.one_reevaluation_timer()
 
 BASE = Path(workflow.basedir)
 DEFAULT_CONFIG = BASE / "config" / "config.yaml"
