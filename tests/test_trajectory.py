@@ -324,6 +324,109 @@ def test_bad_csv_is_one_line_naming_the_path(tmp_path, text, problem):
     assert "\n" not in str(err.value)
 
 
+# ----------------------------------------------------------------------------- window rule
+
+
+def _stretch(accel, el_deg=30.0, t0=0.0):
+    """A synthetic stretch at SCAN_H: the given sky acceleration, a constant elevation."""
+    accel = np.asarray(accel, dtype=float)
+    el = np.full(accel.size, math.radians(el_deg)) if np.ndim(el_deg) == 0 else np.radians(el_deg)
+    zero = np.zeros(accel.size)
+    return (t0, el, {"sky_accel": accel, "sky_rate": zero, "azimuth_rate": zero})
+
+
+RULE = tr.window_rule({"duration_s": 10}, "trajectories.x")
+
+
+def test_window_rule_selects_the_window_holding_the_largest_acceleration():
+    n = round(100 / tr.SCAN_H)
+    accel = np.full(n, 1e-3)
+    accel[round(40 / tr.SCAN_H) : round(45 / tr.SCAN_H)] = 5e-2  # 5 s of hard manoeuvre at 40 s
+    sel = tr.select_window([_stretch(accel, t0=7.0)], RULE)
+    # every window holding the whole 5 s bump ties on its rms; the earliest is taken
+    assert sel["start_s"] == pytest.approx(7.0 + 35.0)
+    rms = math.sqrt((5 * 5e-2**2 + 5 * 1e-3**2) / 10)
+    assert sel["value"] == pytest.approx(rms, rel=1e-9)
+    assert sel["candidates"] == 91  # starts 0, 1, ..., 90 s
+    assert sel["candidate_values"][0] == pytest.approx(1e-3)
+    assert sel["candidate_values"][2] == pytest.approx(sel["value"], rel=1e-9)
+    # the gentlest window is one without the bump
+    low = tr.select_window([_stretch(accel)], {**RULE, "select": "smallest"})
+    assert low["value"] == pytest.approx(1e-3) and not 30 < low["start_s"] < 45
+
+
+def test_window_rule_keeps_inside_the_elevation_band_and_one_stretch():
+    n = round(100 / tr.SCAN_H)
+    accel = np.full(n, 1e-3)
+    accel[round(40 / tr.SCAN_H) : round(45 / tr.SCAN_H)] = 5e-2
+    el = np.full(n, 30.0)
+    el[round(42 / tr.SCAN_H)] = 70.0  # one sample above the band's top: no window may hold it
+    sel = tr.select_window([_stretch(accel, el)], {**RULE, "elevation_deg": [5, 60]})
+    assert not sel["start_s"] <= 42 < sel["start_s"] + 10
+    assert sel["elevation_deg"][1] <= 60
+    # two stretches of 6 s each: no 10 s window fits in one, none spans both
+    short = [_stretch(np.ones(60), t0=0.0), _stretch(np.ones(60), t0=6.0)]
+    assert tr.select_window(short, RULE) is None
+
+
+def test_window_rule_on_adsb_selects_its_hardest_admissible_window():
+    rule = {"duration_s": 120, "elevation_deg": [3, 60]}
+    spec = {k: v for k, v in CARRIER.items() if k != "window_s"}
+    chosen = tr.load({**spec, "window_rule": rule}, H, "carrier")
+    sel = chosen.source["window_rule"]
+    assert chosen.source["window_s"] == [sel["start_s"], 120.0] and chosen.t.size == 6000
+    assert math.degrees(chosen.elevation.min()) >= 3
+    assert math.degrees(chosen.elevation.max()) <= 60
+    # measured at the frame rate, the chosen window accelerates more than the given one, itself
+    # admissible (a steady turn seen at 3.5-6 deg)
+    given = tr.load(CARRIER, H, "carrier")
+    assert math.degrees(given.elevation.min()) >= 3
+    assert math.degrees(given.elevation.max()) <= 60
+
+    def rms(traj):
+        return float(np.sqrt(np.mean(tr.sky_motion(traj.azimuth, traj.elevation, H)[1] ** 2)))
+
+    assert rms(chosen) > rms(given)
+    # the scan (blocks fitted, sampled at 10 Hz) ranks with the value the window has when fitted
+    # alone at the frame rate, to 15%
+    assert rms(chosen) == pytest.approx(sel["value"], rel=0.15)
+
+
+def test_window_rule_on_a_pass_finds_the_keyhole(cbers):
+    rule = {"duration_s": 120, "statistic": "azimuth_rate_rms"}
+    traj = tr.load({**CBERS, "window_rule": rule}, H, "cbers")
+    start = traj.source["window_s"][0]
+    culmination = traj.source["culmination_s_after_rise"]
+    assert start < culmination < start + 120
+    # the whole pass's fastest azimuth is inside the window
+    peak = cbers.t[np.argmax(np.abs(np.gradient(cbers.azimuth, H)))]
+    assert start <= peak <= start + 120
+
+
+@pytest.mark.parametrize(
+    ("rule", "key", "problem"),
+    [
+        ({"statistic": "sky_accel_rms"}, "window_rule.duration_s", "required"),
+        ({"duration_s": 120, "statistic": "jerk"}, "window_rule.statistic", "unknown 'jerk'"),
+        ({"duration_s": 120, "select": "middle"}, "window_rule.select", "largest or smallest"),
+        ({"duration_s": 120, "elevation_deg": [60, 5]}, "window_rule.elevation_deg", "low < high"),
+        ({"duration_s": 120, "colour": 1}, "window_rule.colour", "unknown key"),
+        ({"duration_s": 120, "elevation_deg": [80, 90]}, "window_rule", "no 120 s window"),
+    ],
+)
+def test_a_bad_window_rule_is_one_line_naming_its_key(rule, key, problem):
+    spec = {k: v for k, v in CARRIER.items() if k != "window_s"}
+    with pytest.raises(ConfigError, match=rf"^config error: trajectories\.bad\.{key}: .*{problem}"):
+        tr.load({**spec, "window_rule": rule}, H, "bad")
+
+
+def test_window_s_and_window_rule_exclude_each_other():
+    both = {**CARRIER, "window_rule": {"duration_s": 120}}
+    for call in (lambda: tr.check(both, "bad"), lambda: tr.load(both, H, "bad")):
+        with pytest.raises(ConfigError, match=r"trajectories\.bad\.window_rule: .*not both"):
+            call()
+
+
 # ----------------------------------------------------------------------------- scale
 
 

@@ -33,6 +33,17 @@ with a = 0, and would flatter it), and unlike an interpolating spline it does no
 fixes' quantisation into acceleration. The interpolating quintic (``interpolation:
 quintic_interp``) is offered for comparison.
 
+A window of a recording or a pass is either given (``window_s``: [start, duration]) or chosen by
+a stated rule (``window_rule``, :func:`select_window`): among the windows of the given duration
+that lie in one gap-free stretch of fixes (ADS-B: no gap over ``max_gap_s``, and ``MARGIN_S`` of
+fixes on each side, so the fit's end effects never enter the choice) and whose elevation stays
+inside ``elevation_deg``, the one whose ``statistic`` is the largest (or smallest). The
+statistics are the rms or the largest value over the window of the line of sight's rate or
+acceleration on the sky (:func:`sky_motion`) or of the azimuth gimbal's rate; the scan samples
+the fitted path at ``SCAN_H`` (blocks of ``SCAN_BLOCK_S`` fitted as the window itself is), and
+the chosen window is then fitted and sampled at the frame rate like a given one. The source
+records the rule, what it selected and how it ranked among the candidates.
+
 Every angle is in rad, every time in s; azimuth is measured from north towards east and
 unwrapped (continuous through north), elevation above the local horizontal.
 """
@@ -69,6 +80,7 @@ _KEYS = {
         "flight",
         "station",
         "window_s",
+        "window_rule",
         "interpolation",
         "residual_m",
         "max_gap_s",
@@ -83,12 +95,14 @@ _KEYS = {
         "pass",
         "search_days",
         "window_s",
+        "window_rule",
     },
     "csv": {
         "source",
         "path",
         "station",
         "window_s",
+        "window_rule",
         "interpolation",
         "residual_m",
         "max_gap_s",
@@ -222,6 +236,10 @@ def check(spec: Mapping[str, Any], name: str | None = None) -> None:
     opts = {**{k: v for k, v in _DEFAULTS.items() if k in _KEYS[kind]}, **spec}
     if kind in ("adsb", "tle") or opts.get("station") is not None:
         _station(opts, where)
+    if opts.get("window_rule") is not None:
+        if opts.get("window_s") is not None:
+            raise ConfigError(f"{where}.window_rule", "give window_s or window_rule, not both")
+        window_rule(opts["window_rule"], where)
     if kind == "adsb":
         sample = _need(opts, "sample", where)
         try:
@@ -340,6 +358,162 @@ def enu_to_angles(e: np.ndarray, n: np.ndarray, u: np.ndarray) -> tuple[np.ndarr
     return np.unwrap(np.arctan2(e, n)), np.arctan2(u, np.hypot(e, n))
 
 
+def sky_motion(az: np.ndarray, el: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """The line of sight's rate and acceleration on the sky, rad/s and rad/s^2, per sample.
+
+    The rate is |du/dt| of the unit vector u (= sqrt((cos E dA/dt)^2 + (dE/dt)^2)); the
+    acceleration is the part of d2u/dt2 across u (its part along u, -|du/dt|^2, only keeps u a
+    unit vector). Central differences at period ``h`` (``numpy.gradient``). Both are what a
+    gimbal-free pointing error sees, free of the azimuth keyhole.
+    """
+    u = _unit_vectors(az, el)
+    du = np.gradient(u, h, axis=1)
+    d2u = np.gradient(du, h, axis=1)
+    across = d2u - np.sum(d2u * u, axis=0) * u
+    return np.linalg.norm(du, axis=0), np.linalg.norm(across, axis=0)
+
+
+# ----------------------------------------------------------------------------- window rule
+
+#: Sampling period of the window rule's scan, s: the ranking needs the motion's seconds-long
+#: shape, not the frame rate, and a tenth of a second keeps an hours-long recording cheap.
+SCAN_H = 0.1
+#: Length of the blocks the scan fits a long recording in, s: FITPACK's smoothing spline costs
+#: grow faster than the fixes (an 18 000-fix recording: tens of seconds), 600 fixes cost ms.
+SCAN_BLOCK_S = 600.0
+WINDOW_QUANTITIES = ("sky_accel", "sky_rate", "azimuth_rate")
+WINDOW_STATISTICS = tuple(f"{q}_{how}" for q in WINDOW_QUANTITIES for how in ("rms", "max"))
+_RULE_KEYS = {"duration_s", "statistic", "select", "elevation_deg", "step_s"}
+_RULE_DEFAULTS = {
+    "statistic": "sky_accel_rms",
+    "select": "largest",
+    "elevation_deg": [-90.0, 90.0],
+    "step_s": 1.0,
+}
+
+
+def window_rule(spec: Any, where: str) -> dict[str, Any]:
+    """A ``window_rule`` entry checked and completed with its defaults.
+
+    Keys: ``duration_s`` (required), ``statistic`` (one of :data:`WINDOW_STATISTICS`, default
+    ``sky_accel_rms``), ``select`` (``largest`` or ``smallest``), ``elevation_deg`` ([low, high]:
+    the window's elevation stays inside), ``step_s`` (the candidates' start spacing, s).
+
+    Raises
+    ------
+    ConfigError
+        As ``<where>.window_rule.<key>: <problem>``.
+    """
+    key = f"{where}.window_rule"
+    if not isinstance(spec, Mapping):
+        raise ConfigError(key, "must be a mapping with duration_s (and statistic, select, ...)")
+    for k in spec:
+        if k not in _RULE_KEYS:
+            raise ConfigError(f"{key}.{k}", f"unknown key (one of {', '.join(sorted(_RULE_KEYS))})")
+    rule = {**_RULE_DEFAULTS, **spec}
+    if "duration_s" not in spec:
+        raise ConfigError(f"{key}.duration_s", "required key is missing")
+    rule["duration_s"] = _number(rule["duration_s"], "window_rule.duration_s", where, positive=True)
+    rule["step_s"] = _number(rule["step_s"], "window_rule.step_s", where, positive=True)
+    if rule["statistic"] not in WINDOW_STATISTICS:
+        raise ConfigError(
+            f"{key}.statistic",
+            f"unknown {rule['statistic']!r} (one of {', '.join(WINDOW_STATISTICS)})",
+        )
+    if rule["select"] not in ("largest", "smallest"):
+        raise ConfigError(f"{key}.select", f"must be largest or smallest, got {rule['select']!r}")
+    band = rule["elevation_deg"]
+    if not isinstance(band, Sequence) or isinstance(band, str) or len(band) != 2:
+        raise ConfigError(f"{key}.elevation_deg", "must be [low deg, high deg]")
+    lo, hi = (_number(b, "window_rule.elevation_deg", where) for b in band)
+    if not -90 <= lo < hi <= 90:
+        raise ConfigError(f"{key}.elevation_deg", f"needs -90 <= low < high <= 90, got {band}")
+    rule["elevation_deg"] = [lo, hi]
+    return rule
+
+
+def _quantities(az: np.ndarray, el: np.ndarray, h: float) -> dict[str, np.ndarray]:
+    """The window rule's per-sample quantities of one contiguous stretch of samples."""
+    rate, accel = sky_motion(az, el, h)
+    return {"sky_rate": rate, "sky_accel": accel, "azimuth_rate": np.abs(np.gradient(az, h))}
+
+
+def select_window(
+    stretches: Sequence[tuple[float, np.ndarray, dict[str, np.ndarray]]],
+    rule: Mapping[str, Any],
+    h: float = SCAN_H,
+) -> dict[str, Any] | None:
+    """The window a rule selects among contiguous sampled stretches (module docstring).
+
+    Parameters
+    ----------
+    stretches
+        Each ``(t0, elevation, quantities)``: the time of its first sample (s), the elevation
+        (rad) and :func:`_quantities`' arrays, all sampled at ``h`` from ``t0``; a window never
+        spans two stretches.
+    rule
+        A :func:`window_rule` (``duration_s``, ``statistic``, ``select``, ``elevation_deg``,
+        ``step_s``).
+    h
+        The stretches' sampling period, s.
+
+    Returns
+    -------
+    dict or None
+        ``start_s`` (s, the time axis of ``t0``), ``value`` (the selected window's statistic, SI),
+        ``candidates`` (how many windows were admissible), ``candidate_values`` ([min, median,
+        max] of the statistic over them), ``elevation_deg`` ([min, max] in the window); None when
+        no window is admissible. On a tie (to 1e-9 relative) the earliest window wins.
+    """
+    quantity, how = rule["statistic"].rsplit("_", 1)
+    width = round(rule["duration_s"] / h)
+    step = max(1, round(rule["step_s"] / h))
+    lo, hi = (math.radians(b) for b in rule["elevation_deg"])
+    starts, values, el_lo, el_hi = [], [], [], []
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    for t0, el, q in stretches:
+        if el.size < width:
+            continue
+        first = np.arange(0, el.size - width + 1, step)
+        x = np.nan_to_num(q[quantity])  # unfitted samples: their windows fail the elevation test
+        if how == "rms":
+            c = np.concatenate([[0.0], np.cumsum(x * x)])
+            v = np.sqrt(np.maximum(c[first + width] - c[first], 0.0) / width)
+        else:
+            v = sliding_window_view(x, width)[first].max(axis=1)
+        view = sliding_window_view(el, width)[first]
+        e_lo, e_hi = view.min(axis=1), view.max(axis=1)
+        ok = (e_lo >= lo) & (e_hi <= hi)
+        starts.append(t0 + first[ok] * h)
+        values.append(v[ok])
+        el_lo.append(e_lo[ok])
+        el_hi.append(e_hi[ok])
+    if not starts or not sum(v.size for v in values):
+        return None
+    starts, values = np.concatenate(starts), np.concatenate(values)
+    el_lo, el_hi = np.concatenate(el_lo), np.concatenate(el_hi)
+    # the earliest of the best, ties taken to 1e-9 relative (running sums' rounding)
+    best = values.max() if rule["select"] == "largest" else values.min()
+    near = np.abs(values - best) <= 1e-9 * abs(best)
+    k = int(np.flatnonzero(near)[0])
+    return {
+        "start_s": float(starts[k]),
+        "value": float(values[k]),
+        "candidates": int(values.size),
+        "candidate_values": [float(values.min()), float(np.median(values)), float(values.max())],
+        "elevation_deg": [math.degrees(el_lo[k]), math.degrees(el_hi[k])],
+    }
+
+
+def _no_window(rule: Mapping[str, Any], where: str, what: str) -> ConfigError:
+    return ConfigError(
+        f"{where}.window_rule",
+        f"no {rule['duration_s']:g} s window {what} keeps its elevation within "
+        f"{rule['elevation_deg'][0]:g}-{rule['elevation_deg'][1]:g} deg",
+    )
+
+
 # ----------------------------------------------------------------------------- fixes -> frames
 
 
@@ -370,6 +544,44 @@ def _fit_fixes(
         out[i] = spl(frames)
         rms.append(float(np.sqrt(np.mean((spl(tf) - enu[i]) ** 2))))
     return _Fit(out, (rms[0], rms[1], rms[2]), tf.size)
+
+
+def _scan_fixes(
+    rel: np.ndarray, enu: np.ndarray, method: str, residual: np.ndarray, max_gap: float
+) -> list[tuple[float, np.ndarray, dict[str, np.ndarray]]]:
+    """The window rule's stretches of a recording: fitted as a window is, sampled at SCAN_H.
+
+    The fixes (times ``rel``, (3, N) ENU) are split at gaps over ``max_gap``; each stretch keeps
+    ``MARGIN_S`` of fixes at either end out of its samples and is fitted in blocks of
+    ``SCAN_BLOCK_S`` with ``MARGIN_S`` of fixes beyond each block. The quantities are computed
+    block by block (two blocks' fits differ by a fraction of the residual: differentiated
+    across a join, that would be acceleration).
+    """
+    breaks = np.flatnonzero(np.diff(rel) > max_gap) + 1
+    out = []
+    for idx in np.split(np.arange(rel.size), breaks):
+        lo, hi = rel[idx[0]] + MARGIN_S, rel[idx[-1]] - MARGIN_S
+        if hi - lo < SCAN_H:
+            continue
+        grid = lo + np.arange(math.floor((hi - lo) / SCAN_H) + 1) * SCAN_H
+        el = np.empty(grid.size)
+        q = {k: np.empty(grid.size) for k in WINDOW_QUANTITIES}
+        per = max(1, round(SCAN_BLOCK_S / SCAN_H))
+        for b in range(0, grid.size, per):
+            g = grid[b : b + per]
+            near = idx[(rel[idx] >= g[0] - MARGIN_S) & (rel[idx] <= g[-1] + MARGIN_S)]
+            if near.size < 6 or g.size < 3:  # too few fixes to fit: no admissible sample
+                el[b : b + per] = np.nan
+                for k in q:
+                    q[k][b : b + per] = np.nan
+                continue
+            fit = _fit_fixes(rel[near], enu[:, near], g, method, residual)
+            az, e = enu_to_angles(*fit.enu)
+            el[b : b + g.size] = e
+            for k, v in _quantities(az, e, SCAN_H).items():
+                q[k][b : b + g.size] = v
+        out.append((float(grid[0]), el, q))
+    return out
 
 
 def _drop_outliers(tf: np.ndarray, enu: np.ndarray, limit: float) -> np.ndarray:
@@ -431,7 +643,17 @@ def _fixes_to_trajectory(
     t_first = tf[0]
     rel = tf - t_first
     window = opts.get("window_s")
-    if window is None:
+    selected = None
+    if opts.get("window_rule") is not None:
+        if window is not None:
+            raise ConfigError(f"{where}.window_rule", "give window_s or window_rule, not both")
+        rule = window_rule(opts["window_rule"], where)
+        selected = select_window(_scan_fixes(rel, enu, method, res, max_gap), rule)
+        if selected is None:
+            raise _no_window(rule, where, f"with {MARGIN_S:g} s of gap-free fixes around it")
+        selected["rule"] = rule
+        start, dur = selected["start_s"], rule["duration_s"]
+    elif window is None:
         start, dur = 0.0, float(rel[-1])
     else:
         if not isinstance(window, Sequence) or isinstance(window, str) or len(window) != 2:
@@ -467,6 +689,7 @@ def _fixes_to_trajectory(
         **provenance,
         "station": list(station),
         "window_s": [start, dur],
+        **({"window_rule": selected} if selected is not None else {}),
         "start_unix_s": float(t_first + start),
         "interpolation": method,
         "residual_m": [float(r) for r in res] if method == "quintic_smoothing" else None,
@@ -771,7 +994,22 @@ def _tle(opts: Mapping[str, Any], h: float, where: str) -> Trajectory:
     n = math.floor((p["set_s"] - p["rise_s"]) / h) + 1
     start = 0.0
     window = opts.get("window_s")
-    if window is not None:
+    selected = None
+    if opts.get("window_rule") is not None:
+        if window is not None:
+            raise ConfigError(f"{where}.window_rule", "give window_s or window_rule, not both")
+        rule = window_rule(opts["window_rule"], where)
+        grid = np.arange(math.floor((p["set_s"] - p["rise_s"]) / SCAN_H) + 1) * SCAN_H
+        scan = rel(ts.tt_jd(epoch.whole, epoch.tt_fraction + (p["rise_s"] + grid) / 86400.0))
+        el_s, az_s, _ = scan.altaz()
+        az_r, el_r = np.unwrap(az_s.radians), el_s.radians
+        selected = select_window([(0.0, el_r, _quantities(az_r, el_r, SCAN_H))], rule)
+        if selected is None:
+            raise _no_window(rule, where, f"of pass {index}")
+        selected["rule"] = rule
+        start = selected["start_s"]
+        n = round(rule["duration_s"] / h)
+    elif window is not None:
         # a part of the pass: [start s after the rise through min_elevation_deg, duration s]
         if not isinstance(window, Sequence) or isinstance(window, str) or len(window) != 2:
             raise ConfigError(f"{where}.window_s", "must be [start s after the rise, duration s]")
@@ -802,6 +1040,7 @@ def _tle(opts: Mapping[str, Any], h: float, where: str) -> Trajectory:
         "set_s_after_rise": p["set_s"] - p["rise_s"],
         "culmination_s_after_rise": p["culmination_s"] - p["rise_s"],
         "window_s": [start, n * h],
+        **({"window_rule": selected} if selected is not None else {}),
         "max_elevation": p["max_elevation"],
         "range_m": [float(dist.m.min()), float(dist.m.max())],
     }
@@ -870,7 +1109,7 @@ def _csv_source(opts: Mapping[str, Any], h: float, where: str) -> Trajectory:
         return _fixes_to_trajectory(
             t, data["latitude_deg"], data["longitude_deg"], data["altitude_m"], opts, h, where, prov
         )
-    for k in ("station", "window_s"):
+    for k in ("station", "window_s", "window_rule"):
         if opts.get(k) is not None:
             raise ConfigError(f"{where}.{k}", "applies only to geodetic columns")
     az = data[az_col] * _ANGLE_UNITS[az_col.rsplit("_", 1)[1]]
@@ -913,11 +1152,10 @@ def statistics(traj: Trajectory) -> dict[str, float]:
 
     Derivatives are central differences at the frame period (``numpy.gradient``, second order).
     Per axis (``azimuth``, ``elevation``): ``<axis>_rate_max``, ``<axis>_rate_p95``,
-    ``<axis>_accel_max``, ``<axis>_accel_p95`` of the absolute values. On the sky (``sky``): the
-    rate is |du/dt| of the line-of-sight unit vector u (= sqrt((cos E dA/dt)^2 + (dE/dt)^2)), the
-    acceleration the part of d2u/dt2 across u (its component along u, -|du/dt|^2, only keeps u a
-    unit vector): what a gimbal-free pointing error sees, free of the azimuth keyhole. Also
-    ``duration`` (s) and ``max_elevation`` (rad).
+    ``<axis>_accel_max``, ``<axis>_accel_p95`` of the absolute values. On the sky (``sky``,
+    :func:`sky_motion`): the line of sight's rate and its acceleration across it, what a
+    gimbal-free pointing error sees, free of the azimuth keyhole. Also ``duration`` (s) and
+    ``max_elevation`` (rad).
     """
     h = traj.h
     out: dict[str, float] = {
@@ -931,12 +1169,7 @@ def statistics(traj: Trajectory) -> dict[str, float]:
             a = np.abs(v)
             out[f"{axis}_{what}_max"] = float(a.max())
             out[f"{axis}_{what}_p95"] = float(np.percentile(a, 95))
-    u = _unit_vectors(traj.azimuth, traj.elevation)
-    du = np.gradient(u, h, axis=1)
-    d2u = np.gradient(du, h, axis=1)
-    sky_rate = np.linalg.norm(du, axis=0)
-    across = d2u - np.sum(d2u * u, axis=0) * u
-    sky_accel = np.linalg.norm(across, axis=0)
+    sky_rate, sky_accel = sky_motion(traj.azimuth, traj.elevation, h)
     for what, a in (("rate", sky_rate), ("accel", sky_accel)):
         out[f"sky_{what}_max"] = float(a.max())
         out[f"sky_{what}_p95"] = float(np.percentile(a, 95))
@@ -959,8 +1192,7 @@ def keyhole(traj: Trajectory) -> dict[str, float]:
     h = traj.h
     rate = np.gradient(traj.azimuth, h)
     k = int(np.argmax(traj.elevation))
-    u = _unit_vectors(traj.azimuth, traj.elevation)
-    sky = np.linalg.norm(np.gradient(u, h, axis=1), axis=0)
+    sky = sky_motion(traj.azimuth, traj.elevation, h)[0]
     j = int(np.argmax(np.abs(rate)))
     emax = float(traj.elevation[k])
     return {
