@@ -792,17 +792,33 @@ rule report:
 # ----------------------------------------------------------------------------- real motion
 # Every trajectory of the config's `trajectories` section, open loop: sampled at the frame rate,
 # measured by the paper's sensor on its own noise stream (seed and name), tracked by every
-# `real_motion.variants` variant, scored into its own Tab. 1 and error figure. Each job's `cfg`
-# param holds only its trajectory's entry and the sections it reads, so changing or adding a
-# trajectory reruns its jobs (and the tables that gather them), never another's.
+# `real_motion.variants` variant (but the `real_motion.untracked`), scored into its own Tab. 1
+# and error figure; in the closed loop too (`real_motion.closed`, on the same noise), and for
+# ADS-B the fit against the second interpolation (`real_motion.interpolation`). Each job's
+# `cfg` param holds only its trajectory's entry and the sections it reads, so changing or
+# adding a trajectory reruns its jobs (and the tables that gather them), never another's.
 
 from aptrack import realmotion
 
 TRAJECTORIES = list(CFG.get("trajectories") or {})
 RM_VARIANTS = list(CFG["real_motion"]["variants"]) if TRAJECTORIES else []
+# The trajectories the trackers run on (real_motion.untracked are only sampled and measured).
+RM_TRACKED = realmotion.tracked(CFG)
+# The closed loop's trajectories and trackers (real_motion.closed), and the ADS-B trajectories
+# whose interpolation is compared with the second method (real_motion.interpolation).
+RM_CLOSED = realmotion.closed_names(CFG)
+RM_CLOSED_VARIANTS = realmotion.closed_variants(CFG) if RM_CLOSED else []
+RM_INTERP = realmotion.interpolation_names(CFG)
+RM_INTERP_VARIANTS = (
+    list(CFG["real_motion"]["interpolation"]["variants"]) if RM_INTERP else []
+)
 # No trajectory: a pattern that matches no name, so the rules below never apply.
 RM_NAME = "|".join(TRAJECTORIES) or "(?!)"
+RM_TRACKED_NAME = "|".join(RM_TRACKED) or "(?!)"
 RM_VARIANT = "|".join(RM_VARIANTS) or "(?!)"
+RM_CLOSED_NAME = "|".join(RM_CLOSED) or "(?!)"
+RM_CLOSED_VARIANT = "|".join(RM_CLOSED_VARIANTS) or "(?!)"
+RM_INTERP_NAME = "|".join(RM_INTERP) or "(?!)"
 
 
 def rm_sections(*keys, variant=None):
@@ -859,7 +875,7 @@ rule trajectory_track:
     output:
         "data/trajectories/{name}/tracks/{variant}.npz",
     wildcard_constraints:
-        name=RM_NAME,
+        name=RM_TRACKED_NAME,
         variant=RM_VARIANT,
     params:
         cfg=lambda w: realmotion.sections(CFG, w.name, "seed", "trackers", variant=w.variant),
@@ -887,7 +903,7 @@ rule trajectory_metrics:
         diagnostics="data/trajectories/{name}_diagnostics.csv",
         bands="data/trajectories/{name}/bands.npz",
     wildcard_constraints:
-        name=RM_NAME,
+        name=RM_TRACKED_NAME,
     params:
         cfg=lambda w: realmotion.sections(
             CFG, w.name, "seed", "metrics", "real_motion.variants", "trackers",
@@ -910,19 +926,118 @@ rule trajectory_metrics:
         " --bands {output.bands:q} > {log:q} 2>&1"
 
 
+# The closed pointing loop on a trajectory (aptrack.loop, as the `closed` rules run the paper's
+# path): the camera's noise is the open loop's, run by run.
+rule trajectory_closed:
+    input:
+        lambda w: code("realmotion.py", "experiment.py", "loop.py", "trackers",
+                       kernel=kernel(w.variant)),
+        measurements="data/trajectories/{name}/measurements.npz",
+    output:
+        "data/trajectories/{name}/closed/{variant}.npz",
+    wildcard_constraints:
+        name=RM_CLOSED_NAME,
+        variant=RM_CLOSED_VARIANT,
+    params:
+        cfg=lambda w: realmotion.closed_sections(CFG, w.name, w.variant),
+    log:
+        "logs/trajectories/{name}_closed_{variant}.log",
+    benchmark:
+        "logs/benchmarks/trajectory_closed_{name}_{variant}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack trajectory-closed --name {wildcards.name} --variant {wildcards.variant}"
+        " --measurements {input.measurements:q} --out {output:q} > {log:q} 2>&1"
+
+
+rule trajectory_closed_metrics:
+    input:
+        code("realmotion.py", "trajectory.py", "experiment.py", "evaluate.py", "metrics.py",
+             "trackers"),
+        trajectory="data/trajectories/{name}.npz",
+        measurements="data/trajectories/{name}/measurements.npz",
+        tracks=expand("data/trajectories/{{name}}/closed/{variant}.npz",
+                      variant=RM_CLOSED_VARIANTS),
+    output:
+        indicators="data/trajectories/closed/{name}_indicators.csv",
+        ratios="data/trajectories/closed/{name}_ratios.csv",
+        diagnostics="data/trajectories/closed/{name}_diagnostics.csv",
+        bands="data/trajectories/{name}/closed_bands.npz",
+    wildcard_constraints:
+        name=RM_CLOSED_NAME,
+    params:
+        cfg=lambda w: realmotion.sections(
+            CFG, w.name, "seed", "metrics", "real_motion.closed.variants", "trackers",
+            *(f"variants.{v}" for v in RM_CLOSED_VARIANTS if v in CFG["variants"]),
+        ),
+        tracks=lambda w, input: " ".join(
+            f"{v}={p}" for v, p in zip(RM_CLOSED_VARIANTS, input.tracks, strict=True)
+        ),
+    log:
+        "logs/trajectories/{name}_closed_metrics.log",
+    benchmark:
+        "logs/benchmarks/trajectory_closed_metrics_{name}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack trajectory-metrics --closed --name {wildcards.name}"
+        " --trajectory {input.trajectory:q} --measurements {input.measurements:q}"
+        " --tracks {params.tracks} --indicators {output.indicators:q}"
+        " --ratios {output.ratios:q} --diagnostics {output.diagnostics:q}"
+        " --bands {output.bands:q} > {log:q} 2>&1"
+
+
+# The ADS-B fit against the second method: the same fixes and window fitted by the other
+# interpolation, the angles' difference, and the open-loop trackers rerun on it (same noise).
+rule trajectory_interpolation:
+    input:
+        lambda w: code("realmotion.py", "trajectory.py", "experiment.py", "evaluate.py",
+                       "metrics.py", "trackers", kernel=kernel(*RM_INTERP_VARIANTS)),
+        trajectory="data/trajectories/{name}.npz",
+        measurements="data/trajectories/{name}/measurements.npz",
+        tracks=lambda w: [f"data/trajectories/{w.name}/tracks/{v}.npz" for v in RM_INTERP_VARIANTS],
+    output:
+        "data/trajectories/interpolation/{name}.csv",
+    wildcard_constraints:
+        name=RM_INTERP_NAME,
+    params:
+        cfg=lambda w: realmotion.sections(
+            CFG, w.name, "seed", "metrics", "real_motion.interpolation", "trackers",
+            *(f"variants.{v}" for v in RM_INTERP_VARIANTS),
+        ),
+        tracks=lambda w, input: " ".join(
+            f"{v}={p}" for v, p in zip(RM_INTERP_VARIANTS, input.tracks, strict=True)
+        ),
+    log:
+        "logs/trajectories/{name}_interpolation.log",
+    benchmark:
+        "logs/benchmarks/trajectory_interpolation_{name}.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack trajectory-interpolation --name {wildcards.name}"
+        " --trajectory {input.trajectory:q} --measurements {input.measurements:q}"
+        " --tracks {params.tracks} --out {output:q} > {log:q} 2>&1"
+
+
 rule trajectory_figure:
     input:
         code("realmotion.py", "plots_realmotion.py", "plots.py", "trajectory.py", "experiment.py",
              "evaluate.py"),
         trajectory="data/trajectories/{name}.npz",
         bands="data/trajectories/{name}/bands.npz",
+        closed=lambda w: (
+            [f"data/trajectories/{w.name}/closed_bands.npz"] if w.name in RM_CLOSED else []
+        ),
     output:
         png="figures/trajectories/{name}_error.png",
         svg="figures/trajectories/{name}_error.svg",
     wildcard_constraints:
-        name=RM_NAME,
+        name=RM_TRACKED_NAME,
     params:
         cfg=rm_sections("figures", "metrics.fov_mrad", "real_motion.variants"),
+        closed=lambda w, input: f"--closed-bands {input.closed[0]}" if input.closed else "",
     log:
         "logs/trajectories/{name}_figure.log",
     benchmark:
@@ -931,22 +1046,32 @@ rule trajectory_figure:
         ENV
     shell:
         "python -m aptrack trajectory-figure --name {wildcards.name}"
-        " --trajectory {input.trajectory:q} --bands {input.bands:q} --out {output.png:q}"
-        " > {log:q} 2>&1"
+        " --trajectory {input.trajectory:q} --bands {input.bands:q} {params.closed}"
+        " --out {output.png:q} > {log:q} 2>&1"
 
 
 rule trajectories_collect:
     input:
         code("realmotion.py", "trajectory.py", "experiment.py", "evaluate.py"),
         trajectories=expand("data/trajectories/{name}.npz", name=TRAJECTORIES),
-        indicators=expand("data/trajectories/{name}_indicators.csv", name=TRAJECTORIES),
-        ratios=expand("data/trajectories/{name}_ratios.csv", name=TRAJECTORIES),
-        diagnostics=expand("data/trajectories/{name}_diagnostics.csv", name=TRAJECTORIES),
+        indicators=expand("data/trajectories/{name}_indicators.csv", name=RM_TRACKED),
+        ratios=expand("data/trajectories/{name}_ratios.csv", name=RM_TRACKED),
+        diagnostics=expand("data/trajectories/{name}_diagnostics.csv", name=RM_TRACKED),
+        closed_indicators=expand("data/trajectories/closed/{name}_indicators.csv", name=RM_CLOSED),
+        closed_ratios=expand("data/trajectories/closed/{name}_ratios.csv", name=RM_CLOSED),
+        closed_diagnostics=expand(
+            "data/trajectories/closed/{name}_diagnostics.csv", name=RM_CLOSED
+        ),
+        interpolation=expand("data/trajectories/interpolation/{name}.csv", name=RM_INTERP),
     output:
         indicators="data/trajectories/indicators.csv",
         ratios="data/trajectories/ratios.csv",
         diagnostics="data/trajectories/diagnostics.csv",
         statistics="data/trajectories/statistics.csv",
+        closed_indicators="data/trajectories/closed/indicators.csv",
+        closed_ratios="data/trajectories/closed/ratios.csv",
+        closed_diagnostics="data/trajectories/closed/diagnostics.csv",
+        interpolation="data/trajectories/interpolation.csv",
     params:
         cfg=json.dumps(TRAJECTORIES),
         trajectories=lambda w, input: " ".join(
@@ -963,7 +1088,14 @@ rule trajectories_collect:
         " --indicators {input.indicators:q} --ratios {input.ratios:q}"
         " --diagnostics {input.diagnostics:q} --indicators-out {output.indicators:q}"
         " --ratios-out {output.ratios:q} --diagnostics-out {output.diagnostics:q}"
-        " --statistics-out {output.statistics:q} > {log:q} 2>&1"
+        " --statistics-out {output.statistics:q}"
+        " --closed-indicators {input.closed_indicators:q} --closed-ratios {input.closed_ratios:q}"
+        " --closed-diagnostics {input.closed_diagnostics:q}"
+        " --interpolation {input.interpolation:q}"
+        " --closed-indicators-out {output.closed_indicators:q}"
+        " --closed-ratios-out {output.closed_ratios:q}"
+        " --closed-diagnostics-out {output.closed_diagnostics:q}"
+        " --interpolation-out {output.interpolation:q} > {log:q} 2>&1"
 
 
 # The report's real-motion inputs (its input list names this).
@@ -973,9 +1105,11 @@ REAL_MOTION = (
         "data/trajectories/ratios.csv",
         "data/trajectories/diagnostics.csv",
         "data/trajectories/statistics.csv",
+        "data/trajectories/closed/indicators.csv",
+        "data/trajectories/interpolation.csv",
         *expand("data/trajectories/{name}.npz", name=TRAJECTORIES),
         *expand("data/trajectories/{name}/measurements.npz", name=TRAJECTORIES),
-        *expand("figures/trajectories/{name}_error.png", name=TRAJECTORIES),
+        *expand("figures/trajectories/{name}_error.png", name=RM_TRACKED),
     ]
     if TRAJECTORIES
     else []

@@ -63,7 +63,7 @@ trajectories:
     source: adsb  # recorded ADS-B fixes, as above
     sample: military/aircraft_carrier  # the sample's path in the traffic package
     station: [32.6991, -117.2153, 8.0]  # ground terminal at Naval Air Station North Island (deg, deg, m), the aircraft's home field
-    window_s: [10830, 120]  # start s and duration s: 120 s, as the paper's run, chosen as a steady turn several km from the station whose angular accelerations are of the paper's order: the control case, real motion as gentle as the wall's
+    window_rule: {duration_s: 120, statistic: sky_accel_rms, select: smallest, elevation_deg: [5, 60]}  # the control case: the paper's 120 s where the line of sight accelerates least (rms on the sky) within the default aircraft's elevation band, real motion as gentle as the wall's
   cbers2:  # the default's satellite, the whole pass instead of the 120 s around its culmination
     source: tle  # as in config/config.yaml
     catalog: 28057  # CBERS 2 in sgp4's verification TLEs
@@ -71,6 +71,7 @@ trajectories:
     min_elevation_deg: 10  # from the rise through 10 deg to the set through it
     pass: 0  # the first pass after the epoch, through the keyhole
     window_s: null  # the whole pass (the default keeps the 120 s around the culmination)
+    window_rule: null  # no rule: the whole pass
 loop:
   variants: [rls_pf, kalman, rls_kf, rls_pf_fixed, kalman_tuned, rls_pf_plain, cv, cv_tuned, singer, singer_tuned, cs, cs_tuned, imm, imm_tuned, ghk, ghk_tuned, oracle]  # every variant in the closed loop
   sweeps:  # the default's closed-loop sweeps and the points its time budget leaves out
@@ -89,7 +90,13 @@ loop:
       - {scenario.h: 0.01}  # 100 Hz
       - {scenario.h: 0.04}  # 25 Hz
 real_motion:
-  variants: [rls_pf, kalman, rls_kf, rls_pf_plain, rls_pf_fixed]  # the identification inside a Kalman filter and the PF without it too
+  untracked: []  # the paper's path tracked here too, on the trajectories' own noise
+  variants: [rls_pf, kalman, rls_kf, rls_pf_plain, rls_pf_fixed]  # the identification inside a Kalman filter, the PF without its robustness steps and without identification too
+  closed:
+    variants: [rls_pf, kalman, rls_kf, rls_pf_plain, rls_pf_fixed, oracle]  # every open-loop tracker and the oracle in the closed loop
+  interpolation:
+    runs: 30  # every open-loop run
+    variants: [rls_pf, kalman, rls_kf, rls_pf_plain, rls_pf_fixed]  # every open-loop tracker
 identification:  # the full identification study (each key replaces the default's)
   runs: 100  # paired runs per path: CIs about five times narrower than the default's 4
   strides: [1, 2, 5, 10, 15, 25, 35, 50]  # dense selection steps, 0.02 to 1 s

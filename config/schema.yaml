@@ -61,6 +61,23 @@ $defs:
     prefixItems: [{type: number, minimum: 0}, {type: number, exclusiveMinimum: 0}]
     minItems: 2
     maxItems: 2
+  window_rule:
+    description: a window chosen by a stated rule (aptrack.trajectory.window_rule); null = none
+    oneOf:
+      - {type: "null"}
+      - type: object
+        additionalProperties: false
+        required: [duration_s]
+        properties:
+          duration_s: {$ref: "#/$defs/positive"}
+          statistic: {enum: [sky_accel_rms, sky_accel_max, sky_rate_rms, sky_rate_max, azimuth_rate_rms, azimuth_rate_max]}
+          select: {enum: [largest, smallest]}
+          elevation_deg:
+            type: array
+            prefixItems: [{type: number, minimum: -90, maximum: 90}, {type: number, minimum: -90, maximum: 90}]
+            minItems: 2
+            maxItems: 2
+          step_s: {$ref: "#/$defs/positive"}
   trajectory:
     description: one entry of the trajectories section (aptrack.trajectory.load); what needs the data (a window inside the recording, a pass that exists) is checked when the trajectory is loaded
     type: object
@@ -84,6 +101,7 @@ $defs:
             flight: {type: [string, integer]}
             station: {$ref: "#/$defs/station"}
             window_s: {$ref: "#/$defs/window"}
+            window_rule: {$ref: "#/$defs/window_rule"}
             interpolation: {enum: [quintic_smoothing, quintic_interp]}
             residual_m:
               oneOf:
@@ -113,6 +131,7 @@ $defs:
               oneOf:
                 - {type: "null"}
                 - {$ref: "#/$defs/window"}
+            window_rule: {$ref: "#/$defs/window_rule"}
       - if: {properties: {source: {const: csv}}}
         then:
           additionalProperties: false
@@ -122,6 +141,7 @@ $defs:
             path: {type: string, minLength: 1}
             station: {$ref: "#/$defs/station"}
             window_s: {$ref: "#/$defs/window"}
+            window_rule: {$ref: "#/$defs/window_rule"}
             interpolation: {enum: [quintic_smoothing, quintic_interp]}
             residual_m:
               oneOf:
@@ -447,11 +467,27 @@ properties:
     required: [runs, variants]
     properties:
       runs: {type: integer, minimum: 2, maximum: 100000}
+      untracked: {type: array, uniqueItems: true, items: {type: string}}
       variants:
         type: array
         minItems: 1
         uniqueItems: true
         items: {type: string}
+      closed:
+        description: the trajectories in the closed loop (absent or no variants = none)
+        type: object
+        additionalProperties: false
+        properties:
+          variants: {type: array, uniqueItems: true, items: {type: string}}
+          overrides: {type: object}
+      interpolation:
+        description: the ADS-B trajectories' fit against the second interpolation (absent = none)
+        type: object
+        additionalProperties: false
+        required: [runs, variants]
+        properties:
+          runs: {type: integer, minimum: 2, maximum: 100000}
+          variants: {type: array, uniqueItems: true, items: {type: string}}
   identification:
     description: the identification study (aptrack.idstudy), optional; one job
     type: object

@@ -64,7 +64,10 @@ def tiny_config(base: dict) -> dict:
     cfg["faults"]["scenarios"]["blackout"] = {"blackout": {"start_s": 6.0, "duration_s": 2.0}}
     # Real motion on the paper's (tiny) path alone: every stage, none of the recorded data's cost.
     cfg["trajectories"] = {"paper": {"source": "wall"}}
-    cfg["real_motion"] = {**cfg["real_motion"], "runs": 2}
+    # The paper's (tiny) path tracked open loop, as every trajectory is; its closed loop on
+    # trajectories is tests/test_realmotion.py's (the tiny pipeline runs Tab. 1's own).
+    cfg["real_motion"] = {**cfg["real_motion"], "runs": 2, "untracked": [], "closed": {}}
+    cfg["real_motion"]["interpolation"] = {**cfg["real_motion"]["interpolation"], "runs": 2}
     # The identification study on two runs, selection steps the tiny path's 10 Hz can hold.
     ident = cfg["identification"]
     ident["runs"] = 2

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 import re
 import time
 import tracemalloc
@@ -13,7 +14,7 @@ import pytest
 import yaml
 from conftest import CONFIG, tiny_config
 
-from aptrack import config, realmotion, trackers
+from aptrack import config, experiment, realmotion, trackers
 from aptrack import trajectory as tr
 from aptrack.config import ConfigError
 
@@ -107,6 +108,141 @@ def test_metrics_and_diagnosis_on_a_short_trajectory(cfg):
     assert res["bands"]["kalman__radial__median"].shape == data["t"].shape
 
 
+def test_closed_loop_job_trigger_holds_its_trajectory_and_the_loops_own_keys(cfg):
+    one = realmotion.closed_sections(cfg, "belevingsvlucht", "kalman")
+    more = {**cfg, "trajectories": {**cfg["trajectories"], "new": SHORT}}
+    assert realmotion.closed_sections(more, "belevingsvlucht", "kalman") == one
+    # Tab. 1's closed-loop variant list is the pipeline's, not the loop's: no rerun
+    other = copy.deepcopy(cfg)
+    other["loop"]["variants"] = ["kalman"]
+    assert realmotion.closed_sections(other, "belevingsvlucht", "kalman") == one
+    # the servo's bandwidth is the loop's: a rerun
+    other["loop"]["bandwidth_hz"] = 2.0
+    assert realmotion.closed_sections(other, "belevingsvlucht", "kalman") != one
+    assert '"variant":"oracle"' in realmotion.closed_sections(cfg, "belevingsvlucht", "oracle")
+    assert realmotion.closed_names(cfg) == [n for n in cfg["trajectories"] if n != "paper"]
+    # an override of the trajectories' loop is the loop's: a rerun, and the loop it runs
+    two = copy.deepcopy(cfg)
+    two["real_motion"]["closed"]["overrides"] = {"loop.sensor": "two_stage"}
+    assert realmotion.closed_sections(two, "belevingsvlucht", "kalman") != one
+    assert realmotion.closed_config(two)["loop"]["sensor"] == "two_stage"
+    assert realmotion.closed_config(cfg)["loop"]["sensor"] == cfg["loop"]["sensor"]
+
+
+def test_closed_loop_on_a_trajectory_is_paired_and_scored(cfg):
+    small = {
+        **cfg,
+        "trajectories": {"short": SHORT},
+        "real_motion": {**cfg["real_motion"], "runs": 3, "variants": ["kalman"],
+                        "closed": {"variants": ["kalman", "oracle"]}},
+    }
+    data = realmotion.build(small, "short")
+    meas = realmotion.measurements(data, small, "short")
+    closed = {v: realmotion.track_closed(small, v, meas) for v in ("kalman", "oracle")}
+    assert closed["kalman"]["pointing"].shape == meas["z"].shape
+    # paired: the camera's noise is the open loop's, run by run (experiment.run_closed's rule),
+    # so the same runs reproduce the same pointing and other noise another
+    again = realmotion.track_closed(small, "kalman", meas)
+    np.testing.assert_array_equal(again["pointing"], closed["kalman"]["pointing"])
+    shifted = {**meas, "z": meas["z"][[1, 2, 0]]}
+    assert not np.allclose(
+        realmotion.track_closed(small, "kalman", shifted)["pointing"][0], again["pointing"][0]
+    )
+    res = realmotion.metrics(
+        small, "short", data, meas, {v: {"predicted": c["pointing"]} for v, c in closed.items()}
+    )
+    rmse = {r["tracker"]: r["mean"] for r in res["indicators"]
+            if r["axis"] == "radial" and r["indicator"] == "rmse"}
+    # the oracle commands the truth: only the servo's lag is left, below the tracker's error
+    assert 0 < rmse["oracle"] < rmse["kalman"]
+    assert [d["tracker"] for d in res["diagnostics"]] == ["kalman", "oracle"]
+    assert res["diagnostics"][1]["process_noise"] == ""
+    with pytest.raises(ConfigError, match=r"real_motion\.closed\.variants"):
+        realmotion.track_closed(small, "rls_pf", meas)
+
+
+def test_interpolation_comparison_measures_the_second_fit(cfg):
+    small = {
+        **cfg,
+        "trajectories": {"short": SHORT},
+        "real_motion": {**cfg["real_motion"], "runs": 3, "variants": ["kalman"],
+                        "interpolation": {"runs": 2, "variants": ["kalman"]}},
+    }
+    data = realmotion.build(small, "short")
+    meas = realmotion.measurements(data, small, "short")
+    tracks = {"kalman": realmotion.track(small, "kalman", meas["z"])}
+    (row,) = realmotion.interpolation_comparison(small, "short", data, meas, tracks)
+    assert (row["main"], row["second"], row["runs"]) == ("quintic_smoothing", "quintic_interp", 2)
+    alt = realmotion.second_method(small, "short", data)
+    assert alt.source["window_s"] == json.loads(str(data["source"]))["window_s"]
+    d_el = alt.elevation - data["elevation"]
+    assert row["elevation_diff_max"] == pytest.approx(np.abs(d_el).max())
+    # two fits of the same fixes: apart, but by less than the fixes' 5 m at 4 km and more
+    assert 0 < row["sky_diff_rms"] <= row["sky_diff_max"] < 5.0 / 4000
+    # the interpolating fit turns the fixes' errors into acceleration
+    assert row["sky_accel_max_second"] > row["sky_accel_max_main"]
+    assert row["rmse_main_low_mrad"] <= row["rmse_main_mrad"] <= row["rmse_main_high_mrad"]
+    assert row["ratio_low"] <= row["ratio"] <= row["ratio_high"] and row["ratio"] > 0
+    # the first fit's side is the open loop's own tracks on those runs
+    per_run, _ = experiment.evaluate(
+        meas["truth"], meas["t"], {"k": tracks["kalman"]["predicted"][:2]}, small
+    )
+    assert row["rmse_main_mrad"] == pytest.approx(1e3 * per_run["k"]["radial"]["rmse"].mean())
+
+
+@pytest.mark.parametrize(
+    ("study", "key"),
+    [
+        ({"closed": {"variants": ["nope"]}}, r"real_motion.closed.variants\[0\]"),
+        ({"closed": {"variants": ["kalman_tuned"]}}, r"real_motion.closed.variants\[0\]: .*tuned"),
+        ({"interpolation": {"runs": 2, "variants": ["rls_kf"]}},
+         r"real_motion.interpolation.variants\[0\]"),
+        ({"interpolation": {"runs": 31, "variants": ["kalman"]}}, "real_motion.interpolation.runs"),
+        ({"closed": {"variants": ["kalman"], "overrides": {"trackers.forgetting": 0.9}}},
+         r"real_motion\.closed\.overrides\.trackers\.forgetting: only the loop's own"),
+        ({"closed": {"variants": ["kalman"], "overrides": {"loop.colour": 1}}},
+         "no config key 'loop.colour'"),
+        ({"closed": {"variants": ["kalman"], "overrides": {"loop.sensor": "three"}}},
+         r"real_motion\.closed\.overrides: loop\.sensor"),
+    ],
+)
+def test_the_closed_and_interpolation_studies_are_checked(cfg, study, key):
+    bad = {**cfg, "real_motion": {**cfg["real_motion"], **study}}
+    with pytest.raises(ConfigError, match=key):
+        config.validate(bad)
+
+
+def _diag(tracker, lost, diverged, **extra):
+    row = dict.fromkeys(realmotion.DIAGNOSTIC_COLUMNS, "")
+    row.update(trajectory="x", tracker=tracker, runs="30", runs_lost=str(lost),
+               runs_diverged=str(diverged), **extra)
+    return row
+
+
+def test_the_words_say_what_the_closed_loops_oracle_shows():
+    ind = [
+        {"trajectory": "x", "tracker": t, "axis": "radial", "indicator": "rmse", "mean": m,
+         "ci_low": m, "ci_high": m}
+        for t, m in (("rls_pf", "5.0"), ("kalman", "1.0"))
+    ]
+    ratios = [{"trajectory": "x", "numerator": "kalman", "indicator": "rmse", "axis": "radial",
+               "ratio": "0.2", "ci_low": "0.1", "ci_high": "0.3"}]
+    where = {"first_loss_s": "0.02", "azimuth_rate": "0.01", "sky_rate": "0.1", "accel": "0.01"}
+    diag = [_diag("rls_pf", 30, 28, process_noise="0.0001", accel_change_q="0.5", **where),
+            _diag("kalman", 30, 9, process_noise="0.0001", accel_change_q="0.5", **where),
+            _diag("oracle", 30, 0, **where)]
+    text = realmotion.verdict_text(ind, ratios, diag, 3.0, loop="closed")
+    assert text.startswith("In the closed loop the paper's verdict") and "on 0 of the 1" in text
+    assert "`rls_pf` diverged in 28 of 30 runs" in text and "`kalman` diverged in 9" in text
+    assert "the oracle, commanding the true angle and rate, lost the spot too, in 30" in text
+    assert "re-acquired in every run" in text and "100.0 mrad/s on the sky" in text
+    # identification-off not run: nothing said of it
+    assert "identification off" not in text
+    # no oracle loss, no such words
+    diag[2] = _diag("oracle", 0, 0)
+    assert "oracle" not in realmotion.verdict_text(ind, ratios, diag, 3.0, loop="closed")
+
+
 def test_accel_change_measures_a_step_in_acceleration():
     t = np.arange(1000) * H
     x = 0.5 * 0.01 * np.clip(t - 10, 0, None) ** 2  # acceleration steps from 0 to 10 mrad/s^2
@@ -191,13 +327,21 @@ def rm_config() -> dict:
     """The tiny config of tests/test_pipeline.py with two trajectories, 2 runs."""
     cfg = tiny_config(yaml.safe_load(CONFIG.read_text()))
     cfg["trajectories"] = {"paper": {"source": "wall"}, "short": SHORT}
-    cfg["real_motion"] = {"runs": 2, "variants": ["rls_pf", "kalman", "rls_kf", "rls_pf_plain"]}
+    cfg["real_motion"] = {
+        "runs": 2,
+        "variants": ["rls_pf", "kalman", "rls_kf", "rls_pf_plain"],
+        # the paper's path sampled and measured only; the closed loop's jobs on the Kalman
+        # filter and the oracle (the PF's closed loop is Tab. 1's, run by the tiny pipeline),
+        # the interpolation's on the Kalman filter
+        "untracked": ["paper"],
+        "closed": {"variants": ["kalman", "oracle"]},
+        "interpolation": {"runs": 2, "variants": ["kalman"]},
+    }
     return cfg
 
 
-TARGETS = ["data/trajectories/indicators.csv"] + [
-    f"figures/trajectories/{n}_error.png" for n in ("paper", "short")
-]
+TARGETS = ["data/trajectories/indicators.csv", "figures/trajectories/short_error.png"]
+CLOSED_JOBS = {"trajectory_closed": 2, "trajectory_closed_metrics": 1}
 
 
 @pytest.fixture(scope="module")
@@ -219,15 +363,28 @@ def test_every_trajectory_gets_its_tab1_and_figure(rm_built):
     with open(work / "data" / "trajectories" / "indicators.csv") as fh:
         rows = list(csv.DictReader(fh))
     n = len(cfg["real_motion"]["variants"])
-    assert Counter(r["trajectory"] for r in rows) == {"paper": n * 12, "short": n * 12}
+    assert Counter(r["trajectory"] for r in rows) == {"short": n * 12}  # paper: untracked
     assert all(int(r["runs"]) == 2 for r in rows)
-    for name in ("paper", "short"):
-        assert (work / "data" / "trajectories" / f"{name}_indicators.csv").exists()
-        for ext in ("png", "svg"):
-            assert (work / "figures" / "trajectories" / f"{name}_error.{ext}").stat().st_size > 1000
+    assert (work / "data" / "trajectories" / "short_indicators.csv").exists()
+    for ext in ("png", "svg"):
+        assert (work / "figures" / "trajectories" / f"short_error.{ext}").stat().st_size > 1000
+    # the untracked paper's path: sampled and measured, no tracker run on it
+    assert (work / "data" / "trajectories" / "paper" / "measurements.npz").exists()
+    assert not (work / "data" / "trajectories" / "paper" / "tracks").exists()
     with open(work / "data" / "trajectories" / "statistics.csv") as fh:
         stats = list(csv.DictReader(fh))
     assert [s["trajectory"] for s in stats] == ["paper", "short"]
+    # the closed loop on the tracked trajectory, its two trackers
+    with open(work / "data" / "trajectories" / "closed" / "indicators.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert Counter((r["trajectory"], r["tracker"]) for r in rows) == {
+        ("short", "kalman"): 12, ("short", "oracle"): 12,
+    }
+    with open(work / "data" / "trajectories" / "interpolation.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["trajectory"], r["tracker"], r["second"]) for r in rows] == [
+        ("short", "kalman", "quintic_interp")
+    ]
 
 
 @pytest.mark.slow
@@ -259,14 +416,15 @@ def test_adding_a_trajectory_reruns_only_its_jobs(rm_built):
         "trajectory_metrics": 1,
         "trajectory_figure": 1,
         "trajectories_collect": 1,
+        **CLOSED_JOBS,
+        "trajectory_interpolation": 1,
     }, res.stdout
     before = {p: p.read_bytes() for p in (work / "data" / "trajectories").rglob("*") if p.is_file()}
     res = snakemake(work, path, *targets)
     assert res.returncode == 0, res.stderr
     for p, content in before.items():
-        if p.parent.name != "trajectories" or not p.name.startswith(
-            ("indicators", "ratios", "diagnostics", "statistics")
-        ):
+        collected = ("indicators", "ratios", "diagnostics", "statistics", "interpolation")
+        if p.parent.name not in ("trajectories", "closed") or not p.name.startswith(collected):
             assert p.read_bytes() == content, p
 
 

@@ -496,10 +496,40 @@ def _cmd_trajectory_track(args: argparse.Namespace, cfg: dict) -> None:
           f"{z.shape[-1]} steps, {cpu:.2f} s CPU")
 
 
+def _cmd_trajectory_closed(args: argparse.Namespace, cfg: dict) -> None:
+    import time
+
+    from . import realmotion, store
+
+    meas = store.load_npz(args.measurements)
+    start = time.process_time()
+    out = realmotion.track_closed(cfg, args.variant, meas)
+    cpu = time.process_time() - start
+    with atomic_path(args.out) as tmp:
+        store.save_npz(tmp, **out)
+    # Timings go to the log, never into data/.
+    z = meas["z"]
+    print(f"{args.name} / {args.variant} closed loop: {z.shape[0]} runs x {z.shape[1]} axes x "
+          f"{z.shape[-1]} frames, {cpu:.2f} s CPU")
+
+
+def _cmd_trajectory_interpolation(args: argparse.Namespace, cfg: dict) -> None:
+    from . import realmotion, store
+
+    tracks = {k: store.load_npz(p) for k, p in (s.split("=", 1) for s in args.tracks)}
+    rows = realmotion.interpolation_comparison(
+        cfg, args.name, store.load_npz(args.trajectory), store.load_npz(args.measurements), tracks
+    )
+    with atomic_path(args.out) as tmp:
+        store.save_csv(tmp, rows, realmotion.INTERPOLATION_COLUMNS)
+
+
 def _cmd_trajectory_metrics(args: argparse.Namespace, cfg: dict) -> None:
     from . import realmotion, store
 
     tracks = {k: store.load_npz(p) for k, p in (s.split("=", 1) for s in args.tracks)}
+    if args.closed:  # the closed loop's pointing in place of the open loop's prediction
+        tracks = {k: {"predicted": t["pointing"]} for k, t in tracks.items()}
     res = realmotion.metrics(
         cfg, args.name, store.load_npz(args.trajectory), store.load_npz(args.measurements), tracks
     )
@@ -520,9 +550,11 @@ def _cmd_trajectory_figure(args: argparse.Namespace, cfg: dict) -> None:
     from . import plots_realmotion, realmotion, store
 
     stats = realmotion.statistics(store.load_npz(args.trajectory))
+    closed = store.load_npz(args.closed_bands) if args.closed_bands else None
     fig = plots_realmotion.error_figure(
         store.load_npz(args.bands), realmotion.variants(cfg),
         cfg["metrics"]["fov_mrad"] * 1e-3, args.name, stats,
+        closed, realmotion.closed_variants(cfg),
     )  # fmt: skip
     _save_figure(fig, args.out, cfg)
 
@@ -534,7 +566,13 @@ def _cmd_trajectories_collect(args: argparse.Namespace, cfg: dict) -> None:
         (args.indicators, args.indicators_out),
         (args.ratios, args.ratios_out),
         (args.diagnostics, args.diagnostics_out),
+        (args.closed_indicators, args.closed_indicators_out),
+        (args.closed_ratios, args.closed_ratios_out),
+        (args.closed_diagnostics, args.closed_diagnostics_out),
+        (args.interpolation, args.interpolation_out),
     ):
+        if out is None:
+            continue
         rows = [r for path in parts for r in store.read_csv(path)]
         with atomic_path(out) as tmp:
             store.save_csv(tmp, rows, [*rows[0].keys()] if rows else ["trajectory"])
@@ -597,6 +635,10 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "trajectory": (_cmd_trajectory, "sample one trajectory of the config at the frame rate"),
     "trajectory-measure": (_cmd_trajectory_measure, "a trajectory's paired sensor-noise runs"),
     "trajectory-track": (_cmd_trajectory_track, "one tracker variant on a trajectory's runs"),
+    "trajectory-closed": (_cmd_trajectory_closed, "one variant in the closed loop on a trajectory"),
+    "trajectory-interpolation": (
+        _cmd_trajectory_interpolation, "a trajectory's interpolation against the second method"
+    ),
     "trajectory-metrics": (_cmd_trajectory_metrics, "a trajectory's Tab. 1, ratios, diagnosis"),
     "trajectory-figure": (_cmd_trajectory_figure, "a trajectory's tracking-error figure"),
     "trajectories-collect": (_cmd_trajectories_collect, "every trajectory's tables in one each"),
@@ -736,7 +778,21 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--measurements", {**_REQ, "help": "measurements .npz"}),
         ("--out", {**_REQ, "help": "track .npz to write"}),
     ],
+    "trajectory-closed": [
+        ("--name", {**_REQ, "help": "the trajectory's name (for the log)"}),
+        ("--variant", {**_REQ, "help": "a variant of real_motion.closed.variants"}),
+        ("--measurements", {**_REQ, "help": "measurements .npz (the camera's noise)"}),
+        ("--out", {**_REQ, "help": "closed-loop track .npz to write"}),
+    ],
+    "trajectory-interpolation": [
+        ("--name", {**_REQ, "help": "the trajectory's name"}),
+        ("--trajectory", {**_REQ, "help": "trajectory .npz"}),
+        ("--measurements", {**_REQ, "help": "measurements .npz"}),
+        ("--tracks", {**_REQ, "nargs": "+", "help": "VARIANT=PATH pairs (open-loop tracks)"}),
+        ("--out", {**_REQ, "help": "comparison CSV to write"}),
+    ],
     "trajectory-metrics": [
+        ("--closed", {"action": "store_true", "help": "the tracks are closed-loop pointing"}),
         ("--name", {**_REQ, "help": "the trajectory's name"}),
         ("--trajectory", {**_REQ, "help": "trajectory .npz"}),
         ("--measurements", {**_REQ, "help": "measurements .npz"}),
@@ -750,6 +806,7 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--name", {**_REQ, "help": "the trajectory's name"}),
         ("--trajectory", {**_REQ, "help": "trajectory .npz"}),
         ("--bands", {**_REQ, "help": "error-band .npz"}),
+        ("--closed-bands", {"help": "the closed loop's error-band .npz (a second column)"}),
         ("--out", _PNG),
     ],
     "trajectories-collect": [
@@ -761,6 +818,14 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--ratios-out", {**_REQ, "help": "combined ratio CSV to write"}),
         ("--diagnostics-out", {**_REQ, "help": "combined diagnosis CSV to write"}),
         ("--statistics-out", {**_REQ, "help": "the trajectories' statistics CSV to write"}),
+        ("--closed-indicators", {"nargs": "*", "default": []}),
+        ("--closed-ratios", {"nargs": "*", "default": []}),
+        ("--closed-diagnostics", {"nargs": "*", "default": []}),
+        ("--interpolation", {"nargs": "*", "default": []}),
+        ("--closed-indicators-out", {"help": "combined closed-loop Tab. 1 CSV to write"}),
+        ("--closed-ratios-out", {"help": "combined closed-loop ratio CSV to write"}),
+        ("--closed-diagnostics-out", {"help": "combined closed-loop diagnosis CSV to write"}),
+        ("--interpolation-out", {"help": "combined interpolation comparison CSV to write"}),
     ],
     "identification": [
         ("--out", {**_REQ, "help": "folder to write the study's CSVs and series.npz into"}),

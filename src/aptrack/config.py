@@ -386,6 +386,41 @@ def _check_trajectories(cfg: Mapping[str, Any]) -> None:
             raise ConfigError(where, f"{name!r} is not a defined variant")
         if cfg["variants"][name].get("process_noise") == "tuned":
             raise ConfigError(where, f"{name!r} is tuned on the paper's path, not available here")
+    study = cfg.get("real_motion") or {}
+    for i, name in enumerate((study.get("closed") or {}).get("variants") or []):
+        where = f"real_motion.closed.variants[{i}]"
+        if name != "oracle" and name not in cfg["variants"]:
+            raise ConfigError(where, f"{name!r} is not a defined variant (nor oracle)")
+        if name != "oracle" and "tuned" in cfg["variants"][name].values():
+            raise ConfigError(where, f"{name!r} is tuned on the paper's path, not available here")
+    overrides = (study.get("closed") or {}).get("overrides") or {}
+    for key in overrides:
+        where = f"real_motion.closed.overrides.{key}"
+        if not str(key).startswith("loop.") or key in ("loop.variants", "loop.sweeps"):
+            raise ConfigError(where, "only the loop's own keys (loop.*) may be overridden here")
+    if overrides:
+        try:
+            point = apply_overrides(cfg, overrides)
+        except (KeyError, TypeError) as exc:
+            raise ConfigError(
+                "real_motion.closed.overrides", f"no config key {exc.args[0]!r} to override"
+            ) from None
+        try:
+            validate({**point, "_sweep_point": True})
+        except ConfigError as err:
+            raise ConfigError("real_motion.closed.overrides", f"{err.key}: {err.problem}") from None
+    interp = study.get("interpolation") or {}
+    for i, name in enumerate(interp.get("variants") or []):
+        if name not in study.get("variants", []):
+            raise ConfigError(
+                f"real_motion.interpolation.variants[{i}]",
+                f"{name!r} is not in real_motion.variants (its open-loop tracks are compared)",
+            )
+    if interp and int(interp["runs"]) > int(study["runs"]):
+        raise ConfigError(
+            "real_motion.interpolation.runs",
+            f"{interp['runs']} is more than the {study['runs']} runs of real_motion.runs",
+        )
     if entries:
         from . import trajectory
 

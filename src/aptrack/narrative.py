@@ -581,39 +581,61 @@ def _split_at(text: str, marker: str) -> tuple[str, str]:
 
 
 def real_motion(ctx: Context) -> list:
-    """Real motion: each trajectory's error figure; the tables folded."""
+    """Real motion: each trajectory's error figure (both loops); the tables folded."""
     from . import evaluate, realmotion
 
     rm = ctx.real_motion
     if rm is None:
         return ["No trajectories in this config's `trajectories` section."]
     names = [r["trajectory"] for r in rm["statistics"]]
+    tracked = list(dict.fromkeys(r["trajectory"] for r in rm["indicators"]))
+    closed = list(dict.fromkeys(r["trajectory"] for r in rm["closed_indicators"]))
     out: list[Any] = [
         Figure("**Kalman / PF on every trajectory**: paired ratios with their CIs (open loop; "
                "above 1: the PF better).", path="figures/forest_trajectories.png"),
         realmotion.verdict_text(rm["indicators"], rm["ratios"], rm["diagnostics"], ctx.fov,
                                 ctx.axis),
     ]
+    if closed:
+        out.append(realmotion.verdict_text(
+            rm["closed_indicators"], rm["closed_ratios"], rm["closed_diagnostics"], ctx.fov,
+            ctx.axis, loop="closed",
+        ) + " The pointing error is truth minus the gimbal's pointing, with the servo, camera, "
+            "start-up and limits of the `loop` section, the camera's noise that of the same "
+            "runs in the open loop; `oracle` commands the true angle and rate, the servo's own "
+            "floor.")
     out += [
-        Figure(f"**{name}**: tracking error of each real-motion tracker (open loop).",
+        Figure(f"**{name}**: tracking error of each real-motion tracker, open loop"
+               + (" (left) and closed loop (right)." if name in closed else "."),
                path=f"figures/trajectories/{name}_error.png")
-        for name in names
+        for name in tracked
     ]
+    windows = realmotion.window_text("data/trajectories", names)
+    if windows:
+        out.append("**The windows, chosen by their rules.** " + windows)
+    if rm["interpolation"]:
+        out.append("**The interpolation against a second method.** "
+                   + realmotion.interpolation_text(rm["interpolation"]))
     out.append(
         "The paper's path is a spot on a wall. A laser terminal on the ground points at "
         "aircraft and satellites: each trajectory of the config's `trajectories` section is "
         "measured by the same sensor (white noise of `measurement.meas_std_mrad` per axis, on "
         "`real_motion.runs` paired runs of its own noise stream) and tracked open loop by every "
-        "`real_motion.variants` tracker, scored exactly as Tab. 1. Aircraft come from ADS-B "
+        "`real_motion.variants` tracker, and in the closed loop by every "
+        "`real_motion.closed.variants` one, scored exactly as Tab. 1. Aircraft come from ADS-B "
         "recordings (barometric altitude taken as the height above WGS-84 and geometric "
         "angles, no refraction: both part of the recording's uncertainty, tens to hundreds of "
         "metres), fitted in the station's east-north-up frame by a quintic smoothing spline "
         "(its jerk is not piecewise constant, unlike a cubic spline's, which is the paper's own "
-        "model class) and converted to angles; satellites are propagated from their two-line "
-        "elements. The sensor noise is per gimbal axis, so near the zenith the azimuth noise "
-        "is not inflated by 1/cos(elevation) as a camera's would be, and the radial error "
-        "weighs the azimuth error by cos(elevation). A run *diverged* when its error went "
-        "beyond ten FOVs after its first lock, or never locked."
+        "model class) and converted to angles; the interpolating quintic through the same "
+        "fixes is the second method compared above. Satellites are propagated from their "
+        "two-line elements. The sensor noise is per gimbal axis, so near the zenith the "
+        "azimuth noise is not inflated by 1/cos(elevation) as a camera's would be, and the "
+        "radial error weighs the azimuth error by cos(elevation). A run *diverged* when its "
+        "error went beyond ten FOVs after its first lock, or never locked."
+        + (f" Sampled and measured but tracked by none here (`real_motion.untracked`): "
+           f"{', '.join(n for n in names if n not in tracked)}; the paper's path's Tab. 1 in "
+           "both loops is the report's own, above." if len(tracked) < len(names) else "")
     )
     stats = realmotion.stats_table(rm["statistics"])
     folded: list[Any] = [
@@ -625,19 +647,31 @@ def real_motion(ctx: Context) -> list:
               "beside the paper's path: on the sky (the line of sight's own motion) and per "
               "gimbal axis"),
     ]
-    for name in names:
-        folded.append(table(
-            realmotion.tab1_table(rm["indicators"], name, ctx.axis),
-            ["tracker", *evaluate.INDICATORS],
-            caption=f"Tab. 1 on {name} ({ctx.axis} error, {ctx.fov:g} mrad FOV, "
-            f"{ctx.cfg['real_motion']['runs']} paired runs, mean [95% CI]; mrad and s)",
-        ))
-    folded.append(table(
-        rm["diagnostics"], realmotion.DIAGNOSTIC_COLUMNS,
-        caption="Where runs left the FOV (medians over those runs; SI units): the motion there, "
-        "and the acceleration change within 1 s over sqrt(q x 1 s)",
-    ))
-    out.append(Details("The trajectories and their Tab. 1, every number", folded))
+    runs = ctx.cfg["real_motion"]["runs"]
+    for name in tracked:
+        for loop, rows in (("open", rm["indicators"]), ("closed", rm["closed_indicators"])):
+            if loop == "closed" and name not in closed:
+                continue
+            folded.append(table(
+                realmotion.tab1_table(rows, name, ctx.axis),
+                ["tracker", *evaluate.INDICATORS],
+                caption=f"Tab. 1 on {name}, {loop} loop ({ctx.axis} error, {ctx.fov:g} mrad "
+                f"FOV, {runs} paired runs, mean [95% CI]; mrad and s)",
+            ))
+    if rm["interpolation"]:
+        rows = realmotion.interpolation_table(rm["interpolation"])
+        folded.append(table(rows, list(rows[0]),
+                            caption="The first fit against the second (mrad, mrad/s^2): the "
+                            "angles' difference and each tracker's RMSE on the same noise"))
+    for loop, rows in (("open", rm["diagnostics"]), ("closed", rm["closed_diagnostics"])):
+        if rows:
+            folded.append(table(
+                rows, realmotion.DIAGNOSTIC_COLUMNS,
+                caption=f"Where runs left the FOV, {loop} loop (medians over those runs; SI "
+                "units): the motion there, and the acceleration change within 1 s over "
+                "sqrt(q x 1 s)",
+            ))
+    out.append(Details("The trajectories and their Tab. 1 in both loops, every number", folded))
     return out
 
 
