@@ -157,6 +157,8 @@ def test_closed_loop_on_a_trajectory_is_paired_and_scored(cfg):
     assert 0 < rmse["oracle"] < rmse["kalman"]
     assert [d["tracker"] for d in res["diagnostics"]] == ["kalman", "oracle"]
     assert res["diagnostics"][1]["process_noise"] == ""
+    # no PF here: the ratios are over the first tracker
+    assert {(r["numerator"], r["denominator"]) for r in res["ratios"]} == {("oracle", "kalman")}
     with pytest.raises(ConfigError, match=r"real_motion\.closed\.variants"):
         realmotion.track_closed(small, "rls_pf", meas)
 
@@ -228,12 +230,15 @@ def test_the_words_say_what_the_closed_loops_oracle_shows():
     ratios = [{"trajectory": "x", "numerator": "kalman", "indicator": "rmse", "axis": "radial",
                "ratio": "0.2", "ci_low": "0.1", "ci_high": "0.3"}]
     where = {"first_loss_s": "0.02", "azimuth_rate": "0.01", "sky_rate": "0.1", "accel": "0.01"}
-    diag = [_diag("rls_pf", 30, 28, process_noise="0.0001", accel_change_q="0.5", **where),
+    final = {"final_loss_s": "14.0", "final_sky_rate": "0.03", "final_accel": "0.097"}
+    diag = [_diag("rls_pf", 30, 28, process_noise="0.0001", accel_change_q="0.5", **where,
+                  **final),
             _diag("kalman", 30, 9, process_noise="0.0001", accel_change_q="0.5", **where),
             _diag("oracle", 30, 0, **where)]
     text = realmotion.verdict_text(ind, ratios, diag, 3.0, loop="closed")
     assert text.startswith("In the closed loop the paper's verdict") and "on 0 of the 1" in text
     assert "`rls_pf` diverged in 28 of 30 runs" in text and "`kalman` diverged in 9" in text
+    assert "leaving the FOV for good at 14.0 s" in text and "97.0 mrad/s^2" in text
     assert "the oracle, commanding the true angle and rate, lost the spot too, in 30" in text
     assert "re-acquired in every run" in text and "100.0 mrad/s on the sky" in text
     # identification-off not run: nothing said of it
@@ -368,8 +373,8 @@ def test_every_trajectory_gets_its_tab1_and_figure(rm_built):
     assert (work / "data" / "trajectories" / "short_indicators.csv").exists()
     for ext in ("png", "svg"):
         assert (work / "figures" / "trajectories" / f"short_error.{ext}").stat().st_size > 1000
-    # the untracked paper's path: sampled and measured, no tracker run on it
-    assert (work / "data" / "trajectories" / "paper" / "measurements.npz").exists()
+    # the untracked paper's path: sampled (its statistics), no tracker run on it
+    assert (work / "data" / "trajectories" / "paper.npz").exists()
     assert not (work / "data" / "trajectories" / "paper" / "tracks").exists()
     with open(work / "data" / "trajectories" / "statistics.csv") as fh:
         stats = list(csv.DictReader(fh))

@@ -535,7 +535,10 @@ def _cmd_trajectory_metrics(args: argparse.Namespace, cfg: dict) -> None:
     )
     outputs = {
         args.indicators: lambda p: store.save_csv(p, res["indicators"]),
-        args.ratios: lambda p: store.save_csv(p, res["ratios"]),
+        # one tracker alone has no ratio: the file keeps its header
+        args.ratios: lambda p: store.save_csv(
+            p, res["ratios"], list(res["ratios"][0]) if res["ratios"] else ["trajectory"]
+        ),
         args.diagnostics: lambda p: store.save_csv(
             p, res["diagnostics"], realmotion.DIAGNOSTIC_COLUMNS
         ),

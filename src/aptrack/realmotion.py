@@ -270,19 +270,19 @@ def metrics(
     dict
         ``indicators``: summary rows (:func:`aptrack.evaluate.summarise`, every variant, axis
         and indicator, 95% CIs) with a ``trajectory`` column; ``ratios``: each variant over
-        ``rls_pf`` where it runs (paired bootstrap); ``bands``: the figure's data (median and
-        5-95% band of every variant's error per axis, rad); ``diagnostics``: :func:`diagnose`'s
-        rows.
+        ``rls_pf`` (over the first variant where ``rls_pf`` did not run; paired bootstrap);
+        ``bands``: the figure's data (median and 5-95% band of every variant's error per axis,
+        rad); ``diagnostics``: :func:`diagnose`'s rows.
     """
     t, truth = meas["t"], meas["truth"]
     predictions = {v: tracks[v]["predicted"] for v in tracks}
     per_run, errors = experiment.evaluate(truth, t, predictions, cfg)
     extra = {"trajectory": name}
     rows = evaluate_mod.summarise(per_run, cfg, extra)
-    ratio_rows = []
-    if "rls_pf" in per_run:
-        pairs = [(v, "rls_pf") for v in per_run if v != "rls_pf"]
-        ratio_rows = experiment.ratio_rows(per_run, cfg, pairs, extra)
+    # each tracker over the paper's PF, or over the first tracker where the PF did not run
+    den = "rls_pf" if "rls_pf" in per_run else next(iter(per_run))
+    pairs = [(v, den) for v in per_run if v != den]
+    ratio_rows = experiment.ratio_rows(per_run, cfg, pairs, extra)
     bands: dict[str, np.ndarray] = {"t": t}
     for v, err in errors.items():
         for axis, e in err.items():
@@ -336,9 +336,12 @@ def diagnose(
     |x''|, rad/s^2), ``accel_change_q`` (the larger axis' acceleration change within a second
     over sqrt(q x 1 s), q the variant's process noise; empty for the oracle, which has none)
     and ``elevation`` (rad); for identifying variants ``a`` (1/s) and ``b``
-    (rad/s^3) in use on the axis that accelerated more; the counters of re-initialisations and
-    collapse rescues summed over runs. Also the trajectory's own ``accel_change_q_max`` and
-    ``jerk_max`` (the larger axis' largest |third derivative|, rad/s^3, central differences).
+    (rad/s^3) in use on the axis that accelerated more; for the diverged runs that end out of
+    the FOV, the median time they left it for good (``final_loss_s``, after their last frame
+    inside) and the ``final_sky_rate`` (rad/s) and ``final_accel`` (rad/s^2) there; the
+    counters of re-initialisations and collapse rescues summed over runs. Also the
+    trajectory's own ``accel_change_q_max`` and ``jerk_max`` (the larger axis' largest |third
+    derivative|, rad/s^3, central differences).
     """
     h = float(cfg["scenario"]["h"])
     fov = float(cfg["metrics"]["fov_mrad"]) * 1e-3
@@ -374,6 +377,13 @@ def diagnose(
             out = out[out > inside[0]]
             if out.size:
                 first.append((int(r), int(out[0])))
+        # a diverged run that ends out of the FOV: where it left for good (after its last
+        # frame inside), which in the closed loop can be long after a first loss at hand-over
+        final = []
+        for r in np.flatnonzero(diverged):
+            inside = np.flatnonzero(radial[r] <= fov)
+            if inside.size and inside[-1] < radial.shape[1] - 1:
+                final.append(int(inside[-1]) + 1)
         row: dict[str, Any] = {
             "trajectory": name,
             "tracker": v,
@@ -407,6 +417,14 @@ def diagnose(
                 used = p[pairs[:, 0], worse, at].astype(float)
                 row["a"] = float(np.median(used[:, 0]))
                 row["b"] = float(np.median(used[:, 1]))
+        if final:
+            row.update(
+                final_loss_s=float(np.median(t[final])),
+                final_sky_rate=float(np.median(sky_rate[final])),
+                final_accel=float(
+                    np.median(np.maximum(acc["azimuth"][final], acc["elevation"][final]))
+                ),
+            )
         for key in ("reinits", "rescues"):
             counts = tracks[v].get(f"info_{key}")
             row[key] = int(np.sum(counts)) if counts is not None else ""
@@ -429,6 +447,9 @@ DIAGNOSTIC_COLUMNS = [
     "accel",
     "accel_change_q",
     "elevation",
+    "final_loss_s",
+    "final_sky_rate",
+    "final_accel",
     "a",
     "b",
     "reinits",
@@ -869,6 +890,15 @@ def verdict_text(
             )
             if div and lost > div:
                 what += f" (and lost lock in {lost})"
+            if d.get("final_loss_s") and d.get("first_loss_s") and (
+                float(d["final_loss_s"]) > float(d["first_loss_s"]) + 1.0
+            ):
+                what += (
+                    f", the diverged runs leaving the FOV for good at "
+                    f"{float(d['final_loss_s']):.1f} s (median; the line of sight at "
+                    f"{1e3 * float(d['final_sky_rate']):.1f} mrad/s, accelerating at "
+                    f"{1e3 * float(d['final_accel']):.1f} mrad/s^2)"
+                )
             if d.get("first_loss_s"):
                 what += (
                     f", first leaving the {fov_mrad:g} mrad FOV at {float(d['first_loss_s']):.2f} s"
