@@ -689,7 +689,8 @@ FORESTS = {
     "sweeps": {"sweeps": "data/ratios.csv"},
     "faults": {"sweeps": "data/ratios.csv"},
     "baselines": {"baselines": "data/baselines/ratios.csv"},
-    **({"trajectories": {"trajectories": "data/trajectories/ratios.csv"}}
+    **({"trajectories": {"trajectories": "data/trajectories/ratios.csv",
+                         "trajectories_closed": "data/trajectories/closed/ratios.csv"}}
        if CFG.get("trajectories") else {}),
 }
 
@@ -712,7 +713,9 @@ rule forest:
     params:
         # Only the sections a kind reads: a fault's setting redraws the faults' forest alone.
         cfg=lambda w: sections("metrics", "figures", *FOREST_SECTIONS.get(w.kind, ())),
-        files=lambda w, input: " ".join(f"--{role} {input[role]}" for role in FORESTS[w.kind]),
+        files=lambda w, input: " ".join(
+            f"--{role.replace('_', '-')} {input[role]}" for role in FORESTS[w.kind]
+        ),
     log:
         "logs/forest_{kind}.log",
     benchmark:

@@ -180,8 +180,13 @@ def test_forest_rows_pick_the_kinds_ratios():
     flights = [{**ratio, "trajectory": "cbers2"},
                {**ratio, "trajectory": "cbers2", "axis": "azimuth"},
                {**ratio, "trajectory": "belevingsvlucht", "numerator": "rls_kf"}]
-    rows = forests.rows("trajectories", {"trajectories": flights}, cfg)
-    assert [r["label"] for r in rows] == ["cbers2"]  # the Tab. 1 axis and pair only
+    closed = [{**ratio, "trajectory": "belevingsvlucht", "ratio": "0.05"}]
+    rows = forests.rows("trajectories", {"trajectories": flights, "trajectories_closed": closed},
+                        cfg)
+    # the Tab. 1 axis and pair only, each loop its own series
+    assert [(r["label"], r["series"], r["ratio"]) for r in rows] == [
+        ("cbers2", "open loop", ratio["ratio"]), ("belevingsvlucht", "closed loop", "0.05")
+    ]
     with pytest.raises(ValueError):
         forests.rows("nothing", {}, cfg)
 

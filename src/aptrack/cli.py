@@ -424,7 +424,8 @@ def _cmd_forest(args: argparse.Namespace, cfg: dict) -> None:
     from . import forests, report
 
     paths = {"open": args.open, "closed": args.closed, "sweeps": args.sweeps,
-             "baselines": args.baselines, "trajectories": args.trajectories}
+             "baselines": args.baselines, "trajectories": args.trajectories,
+             "trajectories_closed": args.trajectories_closed}
     missing = [r for r in forests.KINDS[args.kind]["inputs"] if not paths[r]]
     if missing:
         raise config_mod.ConfigError(f"forest {args.kind}: give --{missing[0]}")
@@ -759,6 +760,7 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--sweeps", {"help": "the collected ratio CSV (data/ratios.csv)"}),
         ("--baselines", {"help": "the baselines' ratio CSV (data/baselines/ratios.csv)"}),
         ("--trajectories", {"help": "the trajectories' ratios (data/trajectories/ratios.csv)"}),
+        ("--trajectories-closed", {"help": "their closed loop's (data/trajectories/closed/...)"}),
         ("--out", _PNG),
     ],
     "report": [

@@ -29,7 +29,7 @@ KINDS: dict[str, dict[str, Any]] = {
     "sweeps": {"inputs": ("sweeps",), "indicators": ("rmse", "error_margin", "lose_tracking")},
     "faults": {"inputs": ("sweeps",), "indicators": ("rmse", "error_margin", "lose_tracking")},
     "baselines": {"inputs": ("baselines",), "indicators": ("rmse", "error_margin")},
-    "trajectories": {"inputs": ("trajectories",),
+    "trajectories": {"inputs": ("trajectories", "trajectories_closed"),
                      "indicators": ("rmse", "error_margin", "lose_tracking")},
 }
 PAIR = ("kalman", "rls_pf")
@@ -110,11 +110,12 @@ def rows(
             for r in files["baselines"]
             if r["axis"] == axis and r["denominator"] == "rls_pf"
         ]
-    elif kind == "trajectories":
-        out += [
-            {**r, "label": r["trajectory"]}
-            for r in _pick(files["trajectories"], axis)
-        ]
+    elif kind == "trajectories":  # each trajectory in both loops, side by side
+        for loop, role in (("open", "trajectories"), ("closed", "trajectories_closed")):
+            out += [
+                {**r, "label": r["trajectory"], "series": f"{loop} loop"}
+                for r in _pick(files[role], axis)
+            ]
     else:
         raise ValueError(f"unknown forest {kind!r}; one of {sorted(KINDS)}")
     return out

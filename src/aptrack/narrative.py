@@ -591,8 +591,8 @@ def real_motion(ctx: Context) -> list:
     tracked = list(dict.fromkeys(r["trajectory"] for r in rm["indicators"]))
     closed = list(dict.fromkeys(r["trajectory"] for r in rm["closed_indicators"]))
     out: list[Any] = [
-        Figure("**Kalman / PF on every trajectory**: paired ratios with their CIs (open loop; "
-               "above 1: the PF better).", path="figures/forest_trajectories.png"),
+        Figure("**Kalman / PF on every trajectory**: paired ratios with their CIs, open and "
+               "closed loop (above 1: the PF better).", path="figures/forest_trajectories.png"),
         realmotion.verdict_text(rm["indicators"], rm["ratios"], rm["diagnostics"], ctx.fov,
                                 ctx.axis),
     ]
