@@ -1007,7 +1007,7 @@ rule identification:
         svg="figures/identification.svg",
     params:
         cfg=sections("identification", "trackers", "variants", "measurement", "metrics",
-                     "scenario", "seed", "figures"),
+                     "scenario", "seed", "figures", "loop", "platforms"),
     log:
         "logs/identification.log",
     benchmark:

@@ -235,6 +235,7 @@ real_motion:  # the open-loop study of the trajectories above
 
 identification:  # the identification study (aptrack.idstudy, one job): eq. (10)'s bias on a positive control, the identification's unbiased variants, and paths where the model of eq. (2) matters, each with its Tab. 1; sized for the default's time budget, config/large.yaml runs the full study
   runs: 4  # paired noise realisations per path (the sensor of measurement.meas_std_mrad, each path its own stream): the fewest with a t interval, the default's budget; config/large.yaml runs 100
+  closed: true  # Tab. 1 on every path in the closed pointing loop too (the loop section's camera, servo and noise, paired with the open loop's runs), the oracle's floor beside it: the paper's Tab. 1 is a test bed's, and a tracker's lag and losses of lock become pointing errors only there
   strides: [1, 5, 25, 50]  # selection steps M (frames) of the bias table: consecutive frames (the paper's reading), then 0.1, 0.5 and 1 s, where the ceiling 5/(16 M h) falls from 15.6 to 0.31 1/s
   control:  # the positive control: eq. (2) with known (a, b), transients from random rate and acceleration, clean and noisy
     a: -0.5  # 1/s: Singer's a = -1/tau for tau = 2 s, a manoeuvre's decay of the order of the paper's segments

@@ -92,6 +92,7 @@ real_motion:
   variants: [rls_pf, kalman, rls_kf, rls_pf_plain, rls_pf_fixed]  # the identification inside a Kalman filter and the PF without it too
 identification:  # the full identification study (each key replaces the default's)
   runs: 100  # paired runs per path: CIs about five times narrower than the default's 4
+  closed: true  # every variant in the closed loop too, as the default: the full study's verdict in both loops
   strides: [1, 2, 5, 10, 15, 25, 35, 50]  # dense selection steps, 0.02 to 1 s
   control: {a: -0.5, b: 0.01, duration_s: 60, runs: 200}  # the default's control on ten times the runs
   paths:  # the default's two model paths, longer, and the paper's path and the faster one

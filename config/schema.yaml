@@ -456,9 +456,10 @@ properties:
     description: the identification study (aptrack.idstudy), optional; one job
     type: object
     additionalProperties: false
-    required: [runs, strides, control, paths, variants, verdict]
+    required: [runs, closed, strides, control, paths, variants, verdict]
     properties:
       runs: {type: integer, minimum: 2, maximum: 100000}
+      closed: {type: boolean}
       strides:
         type: array
         minItems: 1

@@ -3,20 +3,25 @@
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from aptrack import config, idstudy, modelpaths
+from aptrack.store import load_npz, read_csv
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")
 def cfg(default_config) -> dict:
     """The default config with a study small enough for a unit test."""
     c = copy.deepcopy(default_config)
     sec = c["identification"]
     sec["runs"] = 2
     sec["control"] = {**sec["control"], "runs": 4}
+    # The joint particles, the study's slowest tracker (numpy), at a fifth of their count: the
+    # study's bookkeeping is under test here, tests/test_joint_pf.py tests the filter.
+    sec["variants"]["joint_pf"] = {**sec["variants"]["joint_pf"], "n_particles": 100}
     return config.validate(c)
 
 
@@ -90,27 +95,54 @@ def test_the_later_segments_shrink_through_the_rows_across_their_joins(cfg) -> N
     assert later["a_with_joins"] > -0.35
 
 
-def test_run_path_scores_every_variant(cfg, tmp_path) -> None:
-    tab1, ratios, params, series = idstudy.run_path(cfg, "singer")
+@pytest.fixture(scope="module")
+def study(cfg, tmp_path_factory) -> Path:
+    """The study's job files on ``cfg``, written once for the tests that read them."""
+    folder = tmp_path_factory.mktemp("identification")
+    idstudy.run(cfg, folder)
+    return folder
+
+
+def test_run_path_scores_every_variant_in_both_loops(cfg, study) -> None:
+    assert cfg["identification"]["closed"]
+    tab1 = [r for r in read_csv(study / "tab1.csv") if r["path"] == "singer"]
+    ratios = [r for r in read_csv(study / "ratios.csv") if r["path"] == "singer"]
+    params = [r for r in read_csv(study / "params.csv") if r["path"] == "singer"]
+    series = {k.split("/", 1)[1]: v for k, v in load_npz(study / "series.npz").items()
+              if k.startswith("singer/")}  # fmt: skip
     variants = set(cfg["identification"]["variants"])
-    assert {r["tracker"] for r in tab1} == variants
-    assert {(r["numerator"], r["denominator"]) for r in ratios} == {
-        tuple(p) for p in cfg["identification"]["verdict"]
+    assert {r["tracker"] for r in tab1 if r["loop"] == "open"} == variants
+    # The closed loop: every variant and the oracle's floor, which no tracker's pointing beats.
+    assert {r["tracker"] for r in tab1 if r["loop"] == "closed"} == variants | {"oracle"}
+    rmse = {
+        (r["loop"], r["tracker"]): float(r["mean"])
+        for r in tab1
+        if r["axis"] == "radial" and r["indicator"] == "rmse"
     }
+    assert all(rmse[("closed", "oracle")] < rmse[("closed", v)] for v in variants)
+    # The servo's lag is in the closed loop's error, not in the open loop's.
+    assert rmse[("closed", "kalman")] > rmse[("open", "kalman")]
+    for loop in ("open", "closed"):
+        assert {(r["numerator"], r["denominator"]) for r in ratios if r["loop"] == loop} == {
+            tuple(p) for p in cfg["identification"]["verdict"]
+        }
     # The (a, b) rows carry the path's truth; the identifying variants' series are there.
-    assert {r["a_true"] for r in params} == {-0.5}
+    assert {float(r["a_true"]) for r in params} == {-0.5}
     assert series["rls_kf_bc"].shape == (2, series["t"].size, 2)
     assert series["joint_pf"].shape == (2, series["t"].size, 2)
 
 
-def test_section_renders_from_the_jobs_files(cfg, tmp_path) -> None:
-    idstudy.run(cfg, tmp_path)
-    text = idstudy.section(cfg, tmp_path, tmp_path / "none.png")
+def test_section_renders_from_the_jobs_files(cfg, study) -> None:
+    text = idstudy.section(cfg, study, study / "none.png")
     assert "Positive control" in text
     assert any(v in text for v in ("identification helps", "identification hurts", "no detectable"))
     for name in cfg["identification"]["paths"]:
         assert f"<td>{name}</td>" in text
         assert f"<li>{name}: " in text
+    # Answer first: the verdicts of both loops before the numbers, which the report folds.
+    answer, numbers = text.split(idstudy.NUMBERS)
+    assert "(open): " in answer and "(closed): " in answer and "<table" not in answer
+    assert "<td>closed</td>" in numbers and "<td>oracle</td>" in numbers
     assert "joint_pf against kalman" in text and "straddling rows" in text
 
 

@@ -274,10 +274,6 @@ def run_closed(
     """
     from . import loop
 
-    truth, z = data["truth"], data["z"]
-    runs = z.shape[0]
-    az = np.broadcast_to(truth[0], (runs, truth.shape[-1]))
-    el = np.broadcast_to(truth[1], (runs, truth.shape[-1]))
     if variant == loop.ORACLE:
         method, params = loop.ORACLE, {}
     else:
@@ -289,9 +285,28 @@ def run_closed(
                     f"variants.{variant}.{tuned[0]}", "'tuned' needs the tuning stage's file"
                 )
             params.update(tuned_values(tuning, variant))
-        # The tracker is told the noise it assumes; the camera's noise is the sensor's.
-        if "meas_std" in params:
-            params["tracker_meas_std"] = params.pop("meas_std")
+    return closed_loop(cfg, method, params, data)
+
+
+def closed_loop(
+    cfg: Mapping[str, Any], method: str, params: Mapping[str, Any], data: Mapping[str, np.ndarray]
+):
+    """Tracker ``method`` with options ``params`` in the closed loop on ``data``'s runs.
+
+    ``data``: ``truth`` (2, T) and ``z`` (runs, 2, T); the camera's noise is ``z - truth``, so
+    the closed loop is paired run by run with the open loop on ``z``. The loop's keywords are
+    the config's ``loop`` section (:func:`loop_options`). Returns :class:`aptrack.loop.LoopResult`.
+    """
+    from . import loop
+
+    truth, z = data["truth"], data["z"]
+    runs = z.shape[0]
+    az = np.broadcast_to(truth[0], (runs, truth.shape[-1]))
+    el = np.broadcast_to(truth[1], (runs, truth.shape[-1]))
+    params = dict(params)
+    # The tracker is told the noise it assumes; the camera's noise is the sensor's.
+    if "meas_std" in params:
+        params["tracker_meas_std"] = params.pop("meas_std")
     noise = np.where(np.isfinite(z), z - truth[None], np.nan)
     return loop.simulate(
         az,

@@ -11,8 +11,11 @@ Three parts, one pipeline job (``python -m aptrack identification``), from the c
 2. **Tab. 1 on each path** (:func:`run_path`): the paths of ``paths`` (:mod:`aptrack.modelpaths`),
    measured by the paper's sensor on their own noise streams (``runs`` paired runs), tracked by
    every variant of ``variants`` (the identification's variants and the baselines) with the
-   config's tracker seed, scored by the one evaluation path (:func:`aptrack.experiment.evaluate`)
-   with CIs; the ``verdict`` pairs (a baseline, an identifying tracker) as paired ratios.
+   config's tracker seed, in the open loop (the estimator's prediction error) and, with
+   ``closed``, in the closed pointing loop too (:func:`closed_pointing`: camera, tracker and
+   servo of the ``loop`` section, the same runs' noise, the pointing error, with the oracle's
+   floor), scored by the one evaluation path (:func:`aptrack.experiment.evaluate`) with CIs;
+   the ``verdict`` pairs (a baseline, an identifying tracker) as paired ratios, per loop.
 3. **Identified against true (a, b)** per path, variant, axis and segment (the median over runs
    of the (a, b) in use over each segment's second half, where the identification has had time),
    against the path's true (a, b) or, on the wall paths, the clean-data fit: eq. (10) on the
@@ -36,6 +39,8 @@ from . import experiment, identify, model, modelpaths, realmotion, trackers, unb
 from .config import ConfigError
 from .store import read_csv, save_csv, save_npz
 
+#: Where :func:`section`'s answer (figure and verdict) ends and its numbers begin.
+NUMBERS = "<!-- the numbers -->"
 #: Where the job writes, and the figure.
 FOLDER = "data/identification"
 FIGURE = "figures/identification.png"
@@ -54,6 +59,13 @@ def variants(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         name: {**cfg["variants"].get(name, {}), **spec}
         for name, spec in cfg["identification"]["variants"].items()
     }
+
+
+def tracker_options(cfg: Mapping[str, Any], spec: Mapping[str, Any]) -> tuple[str, dict]:
+    """A study variant's method and its options: the ``trackers`` section's, then its own."""
+    spec = dict(spec)
+    method = spec.pop("method")
+    return method, {**trackers.entry(method).select(cfg["trackers"]), **spec}
 
 
 def check(cfg: Mapping[str, Any]) -> None:
@@ -278,9 +290,7 @@ def run_path(
     ends = np.r_[data["starts"][1:], t[-1] + h]
     param_rows = []
     for variant, spec in variants(cfg).items():
-        spec = dict(spec)
-        method = spec.pop("method")
-        params = {**trackers.entry(method).select(cfg["trackers"]), **spec}
+        method, params = tracker_options(cfg, spec)
         res = trackers.track(z, h, method, seed=experiment.tracker_seed(cfg), **params)
         predictions[variant] = res.predicted
         if res.params is None:
@@ -300,11 +310,34 @@ def run_path(
                          f"{p}_p95": hi}
                     )
                 param_rows.append(row)
-    per_run, _ = experiment.evaluate(truth, t, predictions, cfg)
-    extra = {"path": name}
-    tab1 = evaluate_mod.summarise(per_run, cfg, extra)
-    ratios = experiment.ratio_rows(per_run, cfg, [tuple(p) for p in sec["verdict"]], extra)
+    pointing = {"open": predictions}
+    if sec["closed"]:
+        pointing["closed"] = closed_pointing(cfg, data)
+    tab1, ratios = [], []
+    for loop_name, tracks in pointing.items():
+        per_run, _ = experiment.evaluate(truth, t, tracks, cfg)
+        extra = {"path": name, "loop": loop_name}
+        tab1 += evaluate_mod.summarise(per_run, cfg, extra)
+        ratios += experiment.ratio_rows(per_run, cfg, [tuple(p) for p in sec["verdict"]], extra)
     return tab1, ratios, param_rows, series
+
+
+def closed_pointing(cfg: Mapping[str, Any], data: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """Every study variant, and the oracle, in the closed loop on the path's runs: the pointing.
+
+    The loop is the config's ``loop`` section (:func:`aptrack.experiment.closed_loop`), its
+    camera's noise the open loop's measurement noise of the same runs, so that the two loops
+    are paired run by run. The oracle (the true angle and rate as the command) is the floor
+    the servo's own lag sets, which separates it from what each tracker adds.
+    """
+    from . import loop
+
+    out = {}
+    for variant, spec in variants(cfg).items():
+        method, params = tracker_options(cfg, spec)
+        out[variant] = experiment.closed_loop(cfg, method, params, data).pointing
+    out[loop.ORACLE] = experiment.closed_loop(cfg, loop.ORACLE, {}, data).pointing
+    return out
 
 
 def run(cfg: Mapping[str, Any], folder: str | Path = FOLDER) -> None:
@@ -405,7 +438,34 @@ def section(
     folder = Path(folder)
     axis = cfg["metrics"]["tab1_axis"]
     h = float(cfg["scenario"]["h"])
-    parts = ["<h2>Identification without the bias, and paths where the model matters</h2>"]
+    ratios = [
+        r for r in read_csv(folder / "ratios.csv")
+        if r["axis"] == axis and r["indicator"] == "rmse"
+    ]
+    # Answer first: the figure and the verdict per path; the numbers behind them follow.
+    lead = ["<h2>Identification without the bias, and paths where the model matters</h2>"]
+    if Path(figure).exists():
+        data = base64.b64encode(Path(figure).read_bytes()).decode()
+        lead.append(
+            f'<p><img alt="identified (a, b) against the truth" '
+            f'src="data:image/png;base64,{data}" style="max-width:100%"></p>'
+            "<p>The (a, b) each identifying tracker uses (median over runs, azimuth, open loop) "
+            "against the truth (black) on every path.</p>"
+        )
+    by_path: dict[str, list[str]] = {}
+    for r in ratios:
+        by_path.setdefault(r["path"], []).append(
+            f"{r['denominator']} against {r['numerator']} ({r['loop']}): {verdict(r)}"
+        )
+    lead.append(
+        "<p>The verdict on \"identification improves tracking\" per path (paired RMSE ratios, "
+        f"{axis}, 95% CI; the tables below give the numbers):</p><ul>"
+        + "".join(
+            f"<li>{html.escape(p)}: {html.escape('; '.join(v))}.</li>" for p, v in by_path.items()
+        )
+        + "</ul>"
+    )
+    parts = [NUMBERS]
     c = cfg["identification"]["control"]
     bias = read_csv(folder / "bias.csv")
     parts.append(
@@ -463,43 +523,43 @@ def section(
              "b used [5-95%]"],
         )
     )
-    if Path(figure).exists():
-        data = base64.b64encode(Path(figure).read_bytes()).decode()
-        parts.append(
-            f'<p><img alt="identified (a, b) against the truth" '
-            f'src="data:image/png;base64,{data}" style="max-width:100%"></p>'
-        )
     tab1 = read_csv(folder / "tab1.csv")
     rows = [
         r for r in tab1 if r["axis"] == axis and r["indicator"] in ("rmse", "lose_tracking")
     ]
     by = {}
     for r in rows:
-        key = (r["path"], r["tracker"])
-        by.setdefault(key, {"path": r["path"], "tracker": r["tracker"]})
+        key = (r["path"], r["loop"], r["tracker"])
+        by.setdefault(key, {"path": r["path"], "loop": r["loop"], "tracker": r["tracker"]})
         by[key][r["indicator"]] = (
             f"{_f(r['mean'])} [{_f(r['ci_low'])}, {_f(r['ci_high'])}]"
         )
     runs = cfg["identification"]["runs"]
+    closed = (
+        "; closed: the pointing error of the closed loop (camera, tracker, servo) on the same "
+        "runs' noise, the oracle the servo's own floor"
+        if cfg["identification"]["closed"]
+        else ""
+    )
     parts.append(
         f"<p>Tab. 1 on each path ({axis} error, mean [95% CI] over {runs} paired runs): RMSE "
-        "(mrad) and time out of the 3 mrad FOV (s).</p>"
+        "(mrad) and time out of the 3 mrad FOV (s). Open: the tracker's prediction error"
+        f"{closed}.</p>"
     )
-    parts.append(_table(list(by.values()), ["path", "tracker", "rmse", "lose_tracking"]))
-    ratios = [
-        r for r in read_csv(folder / "ratios.csv")
-        if r["axis"] == axis and r["indicator"] == "rmse"
-    ]
     parts.append(
-        "<p>The verdict on \"identification improves tracking\", per path: the paired RMSE "
-        "ratio of a tracker that does not identify over one that does (above 1 with its CI: "
-        "identification helps).</p>"
+        _table(list(by.values()), ["path", "loop", "tracker", "rmse", "lose_tracking"])
+    )
+    parts.append(
+        "<p>The verdict on \"identification improves tracking\", per path and loop: the "
+        "paired RMSE ratio of a tracker that does not identify over one that does (above 1 with "
+        "its CI: identification helps).</p>"
     )
     parts.append(
         _table(
             [
                 {
                     "path": r["path"],
+                    "loop": r["loop"],
                     "ratio": f"{r['numerator']} / {r['denominator']}",
                     "RMSE ratio [95% CI]": f"{_f(r['ratio'])} [{_f(r['ci_low'])}, "
                     f"{_f(r['ci_high'])}]",
@@ -507,19 +567,7 @@ def section(
                 }
                 for r in ratios
             ],
-            ["path", "ratio", "RMSE ratio [95% CI]", "verdict"],
+            ["path", "loop", "ratio", "RMSE ratio [95% CI]", "verdict"],
         )
     )
-    by_path: dict[str, list[str]] = {}
-    for r in ratios:
-        by_path.setdefault(r["path"], []).append(
-            f"{r['denominator']} against {r['numerator']}: {verdict(r)}"
-        )
-    parts.append(
-        "<p>Per path:</p><ul>"
-        + "".join(
-            f"<li>{html.escape(p)}: {html.escape('; '.join(v))}.</li>" for p, v in by_path.items()
-        )
-        + "</ul>"
-    )
-    return "\n".join(parts)
+    return "\n".join([*lead, *parts])

@@ -547,7 +547,7 @@ def identification_study(ctx: Context) -> list:
 
     # The study's section carries its own heading for standalone use; the report gives its own.
     body = re.sub(r"^\s*<h2>.*?</h2>", "", idstudy.section(ctx.cfg), count=1)
-    intro, rest = _split_at(body, "<table")
+    intro, rest = _split_at(body, idstudy.NUMBERS)
     return [HTML(intro), Details("The identification study, every number", [HTML(rest)])]
 
 
