@@ -113,7 +113,7 @@ identification:  # the full identification study (each key replaces the default'
     rls_kf_directional: {method: rls_kf, identify_stride: 50, forgetting: 0.998, forgetting_mode: directional, rls_windup_factor: null}  # directional forgetting in place of the guard
     rls_pf_bc: {method: rls_pf, identify_stride: 50, forgetting: 0.998, estimator: bias_compensated}  # the bias-compensated identification driving the paper's PF
     joint_pf: {method: joint_pf, n_particles: 2000}  # state and (a, b) in one particle filter: twice the PF's particles for the two dimensions more
-    joint_pf_wide: {method: joint_pf, n_particles: 2000, prior_std: [2.0e-4, 0.05, 0.1]}  # the same with a hand-over prior whose acceleration std (100 mrad/s^2) covers the model paths' initial 50 mrad/s^2, which the default's 10 mrad/s^2 puts at five std
+    joint_pf_narrow: {method: joint_pf, n_particles: 2000, prior_std: [2.0e-4, 0.05, 0.01]}  # the same from the trackers section's hand-over prior, whose acceleration std (10 mrad/s^2) puts the singer path's initial 50 mrad/s^2 at five std: what the study's prior_std changes
   verdict:  # [without identification, with it]
     - [kalman, rls_kf]  # the release's identification
     - [kalman, rls_kf_literal]  # eq. (10) as printed
@@ -126,7 +126,7 @@ identification:  # the full identification study (each key replaces the default'
     - [kalman, rls_pf_bc]  # the paper's pair with the bias removed
     - [kalman, joint_pf]  # the joint particles
     - [singer, joint_pf]  # against Singer's fixed model
-    - [kalman, joint_pf_wide]  # the joint particles with the wide acceleration prior
+    - [kalman, joint_pf_narrow]  # the joint particles from the trackers section's narrow prior
 airborne:  # the full moving-base matrix: every closed-loop variant, every stabilisation mode, on 100 paired runs, with sweeps
   runs: 100  # Tab. 1's closed-loop runs (monte_carlo.runs above is larger): intervals as narrow as the still loop's own
   platform: aircraft  # as in config/config.yaml

@@ -456,10 +456,14 @@ properties:
     description: the identification study (aptrack.idstudy), optional; one job
     type: object
     additionalProperties: false
-    required: [runs, closed, strides, control, paths, variants, verdict]
+    required: [runs, closed, prior_std, strides, control, paths, variants, verdict]
     properties:
       runs: {type: integer, minimum: 2, maximum: 100000}
       closed: {type: boolean}
+      prior_std:
+        oneOf:
+          - {type: "null"}
+          - {type: array, minItems: 3, maxItems: 3, items: {$ref: "#/$defs/positive"}}
       strides:
         type: array
         minItems: 1

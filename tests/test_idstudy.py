@@ -146,6 +146,20 @@ def test_section_renders_from_the_jobs_files(cfg, study) -> None:
     assert "joint_pf against kalman" in text and "straddling rows" in text
 
 
+def test_every_variant_starts_from_the_studys_hand_over_prior(cfg) -> None:
+    wide = cfg["identification"]["prior_std"]
+    assert wide != cfg["trackers"]["prior_std"]
+    for name, spec in idstudy.variants(cfg).items():
+        _, params = idstudy.tracker_options(cfg, spec)
+        assert params["prior_std"] == wide, name
+    # A variant's own prior is kept; null leaves the trackers section's.
+    _, own = idstudy.tracker_options(cfg, {"method": "joint_pf", "prior_std": [1.0, 1.0, 1.0]})
+    assert own["prior_std"] == [1.0, 1.0, 1.0]
+    plain = {**cfg, "identification": {**cfg["identification"], "prior_std": None}}
+    _, params = idstudy.tracker_options(plain, {"method": "kalman"})
+    assert params["prior_std"] == cfg["trackers"]["prior_std"]
+
+
 @pytest.mark.parametrize(
     ("edit", "key"),
     [
@@ -158,6 +172,7 @@ def test_section_renders_from_the_jobs_files(cfg, study) -> None:
          "identification.paths.p.window_s"),
         (lambda s: s["paths"]["jerk"].update(tau_s=1.0), "identification.paths.jerk"),
         (lambda s: s.update(strides=[0]), "identification.strides[0]"),
+        (lambda s: s.update(prior_std=[2e-4, 0.05]), "identification.prior_std"),
     ],
 )
 def test_bad_values_are_refused_naming_the_key(default_config, edit, key) -> None:

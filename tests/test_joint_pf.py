@@ -60,6 +60,37 @@ def test_posterior_mean_of_a_reaches_the_truth() -> None:
     assert identified(a, b, rmse), (a, b, rmse)
 
 
+def test_a_hand_over_prior_that_misses_the_transient_fails_the_control() -> None:
+    # The trackers section's acceleration std (10 mrad/s^2) puts the control's initial
+    # -50 mrad/s^2 at 5 std: no particle starts near it, the cloud follows late, and the
+    # prediction is worse than the sensor; the (a, b) learnt meanwhile miss the truth.
+    # Hence the identification study's own, wider hand-over prior (its prior_std).
+    x, z = control()
+    narrow = {**CONTROL, "prior_std": [2e-4, 0.05, 0.01]}
+    a, b, rmse = score(trackers.track(z, H, "joint_pf", seed=0, **narrow), x)
+    assert not identified(a, b, rmse)
+    assert rmse > SIGMA
+
+
+def test_a_collapse_after_a_gap_is_rescued_not_reinitiated() -> None:
+    # A 4 s gap: the predicted cloud grows far wider than the sensor, and the first measurement
+    # after it leaves a few particles' weight. The rescue (as the paper's PF's) redraws all five
+    # columns from the Gaussian update and the track goes on; without it the gate rejects the
+    # measurements until it re-initiates, and the error after the gap is larger.
+    x, z = control(runs=4, n=300)
+    z[:, 40:240] = np.nan
+    kw = {**CONTROL, "n_particles": 300}
+    rescued = trackers.track(z, H, "joint_pf", seed=0, **kw)
+    plain = trackers.track(z, H, "joint_pf", seed=0, **{**kw, "rescue_ess": None})
+    assert np.all(rescued.info["rescues"] >= 1) and np.all(rescued.info["reinits"] == 0)
+    assert np.all(plain.info["rescues"] == 0) and np.all(plain.info["reinits"] == 1)
+
+    def after(res: trackers.TrackResult) -> float:
+        return float(np.median(np.sqrt(np.mean((res.predicted - x)[:, 241:260] ** 2, axis=1))))
+
+    assert after(rescued) < 0.5 * after(plain)
+
+
 def test_without_the_kernel_move_the_parameters_collapse() -> None:
     x, z = control()
     a, b, rmse = score(trackers.track(z, H, "joint_pf", seed=0, joint_discount=1.0, **CONTROL), x)

@@ -15,7 +15,8 @@ Three parts, one pipeline job (``python -m aptrack identification``), from the c
    ``closed``, in the closed pointing loop too (:func:`closed_pointing`: camera, tracker and
    servo of the ``loop`` section, the same runs' noise, the pointing error, with the oracle's
    floor), scored by the one evaluation path (:func:`aptrack.experiment.evaluate`) with CIs;
-   the ``verdict`` pairs (a baseline, an identifying tracker) as paired ratios, per loop.
+   the ``verdict`` pairs (a baseline, an identifying tracker) as paired ratios, per loop. Every
+   tracker starts from the study's hand-over prior ``prior_std`` (:func:`tracker_options`).
 3. **Identified against true (a, b)** per path, variant, axis and segment (the median over runs
    of the (a, b) in use over each segment's second half, where the identification has had time),
    against the path's true (a, b) or, on the wall paths, the clean-data fit: eq. (10) on the
@@ -62,10 +63,17 @@ def variants(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
 
 
 def tracker_options(cfg: Mapping[str, Any], spec: Mapping[str, Any]) -> tuple[str, dict]:
-    """A study variant's method and its options: the ``trackers`` section's, then its own."""
+    """A study variant's method and its options: the ``trackers`` section's, then its own.
+
+    ``identification.prior_std`` (unless null) replaces the ``trackers`` section's hand-over
+    prior for every variant alike; a variant that sets ``prior_std`` keeps its own.
+    """
     spec = dict(spec)
     method = spec.pop("method")
-    return method, {**trackers.entry(method).select(cfg["trackers"]), **spec}
+    shared = dict(cfg["trackers"])
+    if cfg["identification"].get("prior_std") is not None:
+        shared["prior_std"] = cfg["identification"]["prior_std"]
+    return method, {**trackers.entry(method).select(shared), **spec}
 
 
 def check(cfg: Mapping[str, Any]) -> None:
@@ -541,10 +549,16 @@ def section(
         if cfg["identification"]["closed"]
         else ""
     )
+    prior = cfg["identification"]["prior_std"]
+    prior = (
+        f"the study's hand-over prior (acceleration std {1e3 * prior[2]:g} mrad/s^2)"
+        if prior is not None
+        else "the trackers section's hand-over prior"
+    )
     parts.append(
         f"<p>Tab. 1 on each path ({axis} error, mean [95% CI] over {runs} paired runs): RMSE "
         "(mrad) and time out of the 3 mrad FOV (s). Open: the tracker's prediction error"
-        f"{closed}.</p>"
+        f"{closed}. Every tracker starts from {prior}.</p>"
     )
     parts.append(
         _table(list(by.values()), ["path", "loop", "tracker", "rmse", "lose_tracking"])

@@ -26,8 +26,10 @@ the cloud's spread; 1 is no move, the plain joint bootstrap PF whose (a, b) coll
 Then as the paper's PF (:mod:`.rls_pf`): the likelihood weighs (eq. 11 with the bootstrap
 proposal), resampling of the whole particle (state and model) when the ESS falls below
 ``resample_threshold`` N (eq. 12) followed by the regularisation jitter on the state, the
-weighted mean as the estimate (eq. 13), and the innovation gate with its re-initiation (which
-redraws the state, keeping the (a, b) cloud).
+weighted mean as the estimate (eq. 13), the collapse rescue (an update leaving the ESS below
+``rescue_ess`` N redone as the Gaussian update of the predicted cloud's moments, all five
+columns, the (a, b) moved by their covariance with the angle and bounded), and the innovation
+gate with its re-initiation (which redraws the state, keeping the (a, b) cloud).
 
 The (a, b) reported as in use (``params``) are the cloud's weighted mean after the step's move.
 ``a_bounds`` and ``b_bounds`` bound every particle's value (a clipped onto its interval), so
@@ -48,7 +50,7 @@ from numpy.typing import NDArray
 from .. import model, particle
 from . import identification
 from .base import Entry, Filter, InnovationGate, Option, _positive
-from .rls_pf import PF_OPTIONS, _regularise, process_noise, reweigh
+from .rls_pf import PF_OPTIONS, _regularise, gaussian_rescue, process_noise, reweigh
 
 JOINT_OPTIONS = (
     Option(
@@ -68,8 +70,7 @@ JOINT_OPTIONS = (
     ),
 )
 
-#: The paper's PF options it runs (no collapse rescue: the Gaussian update it redraws from
-#: has no (a, b) part).
+#: The paper's PF options it runs.
 _PF = tuple(
     o
     for o in PF_OPTIONS
@@ -82,6 +83,7 @@ _PF = tuple(
         "likelihood",
         "likelihood_df",
         "pf_process_noise",
+        "rescue_ess",
     )
 )
 #: The identification's options that mean the same here: the prior's mean and the bounds.
@@ -146,14 +148,19 @@ class JointPF(Filter):
         self.m = np.full((S, 3), np.nan)
         self.spread = np.zeros(S)
         self.resamples = np.zeros(S, dtype=np.int64)
+        self.rescues = np.zeros(S, dtype=np.int64)
         self.gate = InnovationGate(S, opts["innovation_gate"], opts["reacquire_after"])
         self.noise_scale = np.sqrt(process_noise(opts) / self.h)
         self.n_uniforms = 1 if opts["resampling"] == "systematic" else N
         self._used = np.broadcast_to(np.asarray(opts["rls_prior"], float), (S, 2)).copy()
 
     def info(self) -> dict[str, Any]:
-        """Diagnostics per run: resampling events and re-initialisations."""
-        return {"resamples": self.resamples.copy(), "reinits": self.gate.reinits.copy()}
+        """Diagnostics per run: resampling events, collapse rescues and re-initialisations."""
+        return {
+            "resamples": self.resamples.copy(),
+            "rescues": self.rescues.copy(),
+            "reinits": self.gate.reinits.copy(),
+        }
 
     def _bounded(self, theta: NDArray[np.float64]) -> NDArray[np.float64]:
         theta = theta.copy()
@@ -196,6 +203,7 @@ class JointPF(Filter):
         opts, live, N = self.opts, self.live, self.N
         sigma = float(opts["meas_std"])
         seen, reinit = self.gate.check(z, self.prediction, self.spread + sigma**2, live)
+        w_pred = np.exp(self.logw)
         if reinit.any():
             mean, cov = self.gate.initiation(z, sigma, self.h, opts["prior_std"][2])
             std = np.sqrt(np.diagonal(cov, axis1=-2, axis2=-1))
@@ -204,6 +212,17 @@ class JointPF(Filter):
                 self.logw[s] = -np.log(N)
         if seen.any():
             self.logw = reweigh(self.logw, self.x[..., 0], z, seen, sigma, opts)
+        if opts["rescue_ess"] is not None and seen.any():
+            # As the paper's PF (rls_pf): a measurement in the cloud's tail (an acceleration
+            # step the process noise cannot reach) redone as the Gaussian update, here of all
+            # five columns, so that the (a, b) move with their covariance with the angle.
+            collapsed = seen & (particle.ess(self.logw) < opts["rescue_ess"] * N)
+            for s in np.flatnonzero(collapsed):
+                x = gaussian_rescue(self.x[s], w_pred[s], z[s], sigma, self.streams[s][3])
+                x[:, 3:] = self._bounded(x[:, 3:])
+                self.x[s] = x
+                self.logw[s] = -np.log(N)
+            self.rescues += collapsed
         self.gate.seen(np.where(live, z, np.nan))
         w = np.exp(self.logw)
         self.m = np.where(live[:, None], np.einsum("sn,snk->sk", w, self.x[..., :3]), np.nan)

@@ -297,21 +297,36 @@ class NumpyPF(_PFBase):
 
     def _rescue(self, runs: NDArray[np.bool_], z: NDArray, sigma: float, w_pred: NDArray) -> None:
         """The collapsed runs' update redone as the Gaussian update of the predicted moments."""
-        N = self.N
         self.rescues += runs
         for s in np.flatnonzero(runs):
-            w = w_pred[s] / w_pred[s].sum()
-            mp = w @ self.x[s]
-            d = self.x[s] - mp
-            P = (w[:, None] * d).T @ d
-            S = P[0, 0] + sigma**2
-            K = P[:, 0] / S
-            m = mp + K * (z[s] - mp[0])
-            P = P - np.outer(K, K) * S
-            P += (1e-30 + 1e-12 * np.trace(P)) * np.eye(3)
-            L = np.linalg.cholesky(P)
-            self.x[s] = m + self.streams[s][3].standard_normal((N, 3)) @ L.T
-            self.logw[s] = -np.log(N)
+            self.x[s] = gaussian_rescue(self.x[s], w_pred[s], z[s], sigma, self.streams[s][3])
+            self.logw[s] = -np.log(self.N)
+
+
+def gaussian_rescue(
+    x: NDArray[np.float64], w_pred: NDArray[np.float64], z: float, sigma: float,
+    rng: np.random.Generator,
+) -> NDArray[np.float64]:
+    """One run's cloud redrawn from the Gaussian (Kalman) update of its predicted moments.
+
+    ``x`` (N, d) particles whose first column is the measured angle, ``w_pred`` (N,) their
+    weights before the update: mean m and covariance P of the predicted cloud, the gain
+    K = P[:, 0] / (P[0, 0] + sigma^2), and N new equally weighted particles from
+    N(m + K (z - m[0]), P - K K^T (P[0, 0] + sigma^2)). Every column moves by its covariance
+    with the angle, so that the joint PF's (a, b) columns are updated too.
+    """
+    N, d = x.shape
+    w = w_pred / w_pred.sum()
+    mp = w @ x
+    dev = x - mp
+    P = (w[:, None] * dev).T @ dev
+    S = P[0, 0] + sigma**2
+    K = P[:, 0] / S
+    m = mp + K * (z - mp[0])
+    P = P - np.outer(K, K) * S
+    P += (1e-30 + 1e-12 * np.trace(P)) * np.eye(d)
+    L = np.linalg.cholesky(P)
+    return m + rng.standard_normal((N, d)) @ L.T
 
 
 class NumbaPF(_PFBase):
