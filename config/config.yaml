@@ -242,6 +242,8 @@ identification:  # the identification study (aptrack.idstudy, one job): eq. (10)
     a: -0.5  # 1/s: Singer's a = -1/tau for tau = 2 s, a manoeuvre's decay of the order of the paper's segments
     b: 0.01  # rad/s^3: a jerk of 10 mrad/s^3, the order of the rls_prior_std's b
     duration_s: 60  # per run: 30 time constants, the transient and its settled tail
+    lengths_s: [10, 30, 60]  # N: each run's first 10 s (the default model paths' length), 30 s and the whole 60 s, how the error falls with the samples
+    noise_mrad: [0.2, 1.0]  # white noise std beside the clean data: the sensor's (measurement.meas_std_mrad) and five times it, how the bias grows with the noise
     runs: 20  # transients pooled and spread over: enough for the 5-95% band
   paths:  # name: a path of aptrack.modelpaths; the paper's own path and data elsewhere are unchanged. The default runs the two model paths, 10 s each (the time budget); config/large.yaml adds the paper's path and the faster one and lengthens them
     singer: {kind: singer, duration_s: 10, segment_s: 5, tau_s: 2.0, accel_mrad_s2: 50}  # acceleration steps of 50 mrad/s^2 (three times the paper path's largest) decaying with tau = 2 s: eq. (2) with a = -0.5 1/s, b = 0, the model Singer's filter assumes

@@ -472,12 +472,22 @@ properties:
       control:
         type: object
         additionalProperties: false
-        required: [a, b, duration_s, runs]
+        required: [a, b, duration_s, runs, lengths_s, noise_mrad]
         properties:
           a: {type: number, maximum: 0}
           b: {type: number}
           duration_s: {$ref: "#/$defs/positive"}
           runs: {type: integer, minimum: 1, maximum: 100000}
+          lengths_s:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {$ref: "#/$defs/positive"}
+          noise_mrad:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {$ref: "#/$defs/positive"}
       paths:
         type: object
         minProperties: 1

@@ -69,7 +69,7 @@ def tiny_config(base: dict) -> dict:
     ident = cfg["identification"]
     ident["runs"] = 2
     ident["strides"] = [1, 5]
-    ident["control"] = {**ident["control"], "runs": 2, "duration_s": 20}
+    ident["control"] = {**ident["control"], "runs": 2, "duration_s": 20, "lengths_s": [10, 20]}
     cfg["airborne"] = {**cfg["airborne"], "runs": 2}  # the moving base on both runs
     cfg["airborne"]["handover"] = {**cfg["airborne"]["handover"], "runs": 2}
     return cfg

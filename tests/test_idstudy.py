@@ -76,11 +76,18 @@ def test_wall_path_at_scale_one_is_the_papers(cfg) -> None:
 def test_study_returns_the_truth_where_it_should(cfg) -> None:
     # The bias table's positive control: clean data give (a, b) within kappa's 1%; noisy least
     # squares goes to the ceiling at M = 1; bias compensation removes it at 1 s.
-    rows = {(r["stride"], r["data"], r["estimator"]): r for r in idstudy.bias_rows(cfg)}
-    assert rows[(1, "clean", "ls")]["a_pooled"] == pytest.approx(-0.5, rel=0.01)
-    assert rows[(1, "noisy", "ls")]["a_pooled"] == pytest.approx(15.625, rel=0.05)
-    assert rows[(50, "noisy", "bias_compensated")]["a_pooled"] == pytest.approx(-0.5, abs=0.1)
-    assert rows[(50, "noisy", "ls")]["a_pooled"] > -0.45
+    rows = {
+        (r["stride"], r["length_s"], r["noise_mrad"], r["estimator"]): r
+        for r in idstudy.bias_rows(cfg)
+    }
+    assert rows[(1, 60, 0.0, "ls")]["a_pooled"] == pytest.approx(-0.5, rel=0.01)
+    assert rows[(1, 60, 0.2, "ls")]["a_pooled"] == pytest.approx(15.625, rel=0.05)
+    assert rows[(50, 60, 0.2, "bias_compensated")]["a_pooled"] == pytest.approx(-0.5, abs=0.1)
+    assert rows[(50, 60, 0.2, "ls")]["a_pooled"] > -0.45
+    # Against N and the noise: the first 10 s hold 500 rows at M = 1 (5 frames fewer); the
+    # decimated least squares' bias at 1 s grows with the noise (towards its ceiling 0.31).
+    assert rows[(1, 10, 0.0, "ls")]["rows"] == 495
+    assert rows[(50, 60, 1.0, "ls")]["a_pooled"] > rows[(50, 60, 0.2, "ls")]["a_pooled"]
 
 
 def test_the_later_segments_shrink_through_the_rows_across_their_joins(cfg) -> None:
@@ -173,6 +180,7 @@ def test_every_variant_starts_from_the_studys_hand_over_prior(cfg) -> None:
         (lambda s: s["paths"]["jerk"].update(tau_s=1.0), "identification.paths.jerk"),
         (lambda s: s.update(strides=[0]), "identification.strides[0]"),
         (lambda s: s.update(prior_std=[2e-4, 0.05]), "identification.prior_std"),
+        (lambda s: s["control"].update(lengths_s=[10, 90]), "identification.control.lengths_s[1]"),
     ],
 )
 def test_bad_values_are_refused_naming_the_key(default_config, edit, key) -> None:

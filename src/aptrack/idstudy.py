@@ -5,9 +5,10 @@ Three parts, one pipeline job (``python -m aptrack identification``), from the c
 
 1. **The bias** (:func:`bias_rows`): positive controls, eq. (2) with the known (a, b) of
    ``control``, ``control.runs`` transients (rate and acceleration drawn at t = 0, so that a and
-   b are separately identifiable), clean and with the sensor's noise; batch least squares
-   (eq. 10 with r = 1), bias-compensated least squares and the errors-in-variables ceiling
-   5 / (16 M h) at every selection step M of ``strides``.
+   b are separately identifiable), clean and with the noise levels of ``control.noise_mrad``,
+   on their first ``control.lengths_s`` seconds; batch least squares (eq. 10 with r = 1),
+   bias-compensated least squares (eq. 5-6's noise moments removed) and the errors-in-variables
+   ceiling 5 / (16 M h) at every selection step M of ``strides``.
 2. **Tab. 1 on each path** (:func:`run_path`): the paths of ``paths`` (:mod:`aptrack.modelpaths`),
    measured by the paper's sensor on their own noise streams (``runs`` paired runs), tracked by
    every variant of ``variants`` (the identification's variants and the baselines) with the
@@ -117,20 +118,28 @@ def check(cfg: Mapping[str, Any]) -> None:
             raise ConfigError(
                 where, f"{length_s:g} s holds fewer than 10 rows' span at the largest stride"
             )
-    if sec["control"]["duration_s"] / h < 10 * max(sec["strides"]):
-        raise ConfigError(
-            "identification.control.duration_s", "too short for the largest of strides"
-        )
+    c = sec["control"]
+    for i, length in enumerate(c["lengths_s"]):
+        if length > c["duration_s"] + 1e-9:
+            raise ConfigError(
+                f"identification.control.lengths_s[{i}]",
+                f"{length:g} s is longer than control.duration_s ({c['duration_s']:g} s)",
+            )
+        if length / h < 10 * max(sec["strides"]):
+            raise ConfigError(
+                f"identification.control.lengths_s[{i}]", "too short for the largest of strides"
+            )
 
 
 # ----------------------------------------------------------------------------- 1. the bias
 
 
 def control_series(cfg: Mapping[str, Any], seed: np.random.SeedSequence) -> dict[str, np.ndarray]:
-    """The positive control: ``control.runs`` transients of eq. (2), clean and measured.
+    """The positive control: ``control.runs`` transients of eq. (2), clean, and unit noise.
 
-    Rate and acceleration at t = 0 are N(0, 0.02) (rad/s, rad/s^2), of the paths' order; the
-    noise is the sensor's (``measurement.meas_std_mrad``), drawn from ``seed``'s second child.
+    Rate and acceleration at t = 0 are N(0, 0.02) (rad/s, rad/s^2), of the paths' order. ``noise``
+    is standard normal, drawn from ``seed``'s second child; every noise level of ``noise_mrad``
+    scales the same draws, so that the levels are paired.
     """
     c = cfg["identification"]["control"]
     h = float(cfg["scenario"]["h"])
@@ -140,58 +149,77 @@ def control_series(cfg: Mapping[str, Any], seed: np.random.SeedSequence) -> dict
     rng = np.random.default_rng(init)
     x0 = np.stack([np.zeros(runs), *rng.normal(0.0, 0.02, (2, runs))], axis=-1)
     x = model.simulate(c["a"], c["b"], h, n, x0)[..., 0]
-    s = float(cfg["measurement"]["meas_std_mrad"]) * 1e-3
-    z = x + s * np.random.default_rng(noise).standard_normal(x.shape)
-    return {"clean": x, "noisy": z}
+    return {"clean": x, "noise": np.random.default_rng(noise).standard_normal(x.shape)}
+
+
+def control_noise_levels(cfg: Mapping[str, Any]) -> list[float]:
+    """The control's noise levels, mrad: 0 (clean) and those of ``control.noise_mrad``."""
+    return [0.0, *(float(s) for s in cfg["identification"]["control"]["noise_mrad"])]
+
+
+def _spread(values: np.ndarray) -> np.ndarray:
+    """5%, 50% and 95% of the solved runs' values; NaN where no run was solved."""
+    ok = values[np.isfinite(values)]
+    return np.percentile(ok, [5, 50, 95]) if ok.size else np.full(3, np.nan)
 
 
 def bias_rows(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """Batch LS and bias-compensated LS of the control at every stride, clean and noisy.
+    """Batch LS and bias-compensated LS of the control at every stride, length and noise level.
 
-    Per run (the spread is the runs'), the median and 5-95% of a and b, and the pooled estimate
-    over all runs; the ceiling is 5 / (16 M h), where least squares on noise alone goes.
+    The error against the selection step M (``strides``), the number of samples N (the first
+    ``lengths_s`` seconds of every run) and the noise (``noise_mrad``, 0 = clean). Per run (the
+    spread is the runs'), the median and 5-95% of a and b, and the pooled estimate over all
+    runs; the ceiling is 5 / (16 M h), where least squares on noise alone goes.
     """
     sec = cfg["identification"]
+    c = sec["control"]
     h = float(cfg["scenario"]["h"])
-    s = float(cfg["measurement"]["meas_std_mrad"]) * 1e-3
     data = control_series(cfg, realmotion.noise_seed(int(cfg["seed"]), "identification/control"))
     rows = []
     for stride in sec["strides"]:
         H = stride * h
-        for kind, x in data.items():
-            phi, lam = unbiased.strided_regressors(x, h, stride)
-            for estimator in ("ls", "bias_compensated"):
-                if estimator == "ls":
-                    per_run = identify.weighted_least_squares(phi, lam, 1.0)
-                    pooled = identify.weighted_least_squares(phi.reshape(-1), lam.reshape(-1, 2), 1)
-                else:
-                    sd = s if kind == "noisy" else 0.0
-                    per_run = unbiased.bias_compensated_least_squares(phi, lam, 1.0, sd, H)
-                    pooled = unbiased.bias_compensated_least_squares(
-                        phi.reshape(-1), lam.reshape(-1, 2), 1.0, sd, H
+        for length in c["lengths_s"]:
+            n = round(length / h)
+            for noise_mrad in control_noise_levels(cfg):
+                sd = noise_mrad * 1e-3
+                x = data["clean"][:, :n] + sd * data["noise"][:, :n]
+                phi, lam = unbiased.strided_regressors(x, h, stride)
+                for estimator in ("ls", "bias_compensated"):
+                    if estimator == "ls":
+                        per_run = identify.weighted_least_squares(phi, lam, 1.0)
+                        pooled = identify.weighted_least_squares(
+                            phi.reshape(-1), lam.reshape(-1, 2), 1.0
+                        )
+                    else:
+                        per_run = unbiased.bias_compensated_least_squares(phi, lam, 1.0, sd, H)
+                        pooled = unbiased.bias_compensated_least_squares(
+                            phi.reshape(-1), lam.reshape(-1, 2), 1.0, sd, H
+                        )
+                    a05, a50, a95 = _spread(per_run[:, 0])
+                    b05, b50, b95 = _spread(per_run[:, 1])
+                    rows.append(
+                        {
+                            "stride": stride,
+                            "step_s": H,
+                            "length_s": length,
+                            "rows": phi.shape[-1],
+                            "noise_mrad": noise_mrad,
+                            "data": "clean" if noise_mrad == 0 else "noisy",
+                            "estimator": estimator,
+                            "a_true": c["a"],
+                            "b_true": c["b"],
+                            "ceiling_a": 5.0 / (16.0 * H),
+                            "a_pooled": float(pooled[0]),
+                            "b_pooled": float(pooled[1]),
+                            "a_median": a50,
+                            "a_p05": a05,
+                            "a_p95": a95,
+                            "b_median": b50,
+                            "b_p05": b05,
+                            "b_p95": b95,
+                            "unsolved": int(np.sum(~np.isfinite(per_run[:, 0]))),
+                        }
                     )
-                a05, a50, a95 = np.nanpercentile(per_run[:, 0], [5, 50, 95])
-                b05, b50, b95 = np.nanpercentile(per_run[:, 1], [5, 50, 95])
-                rows.append(
-                    {
-                        "stride": stride,
-                        "step_s": H,
-                        "data": kind,
-                        "estimator": estimator,
-                        "a_true": sec["control"]["a"],
-                        "b_true": sec["control"]["b"],
-                        "ceiling_a": 5.0 / (16.0 * H),
-                        "a_pooled": float(pooled[0]),
-                        "b_pooled": float(pooled[1]),
-                        "a_median": a50,
-                        "a_p05": a05,
-                        "a_p95": a95,
-                        "b_median": b50,
-                        "b_p05": b05,
-                        "b_p95": b95,
-                        "unsolved": int(np.sum(~np.isfinite(per_run[:, 0]))),
-                    }
-                )
     return rows
 
 
@@ -478,8 +506,10 @@ def section(
     bias = read_csv(folder / "bias.csv")
     parts.append(
         f"<p>Positive control: eq. (2) with a = {c['a']:g} 1/s, b = {c['b']:g} rad/s^3, "
-        f"{c['runs']} transients of {c['duration_s']:g} s at h = {h:g} s, clean and with the "
-        "sensor's noise. Batch least squares (eq. 10, r = 1) and bias-compensated least squares "
+        f"{c['runs']} transients at h = {h:g} s, their first "
+        f"{', '.join(f'{x:g}' for x in c['lengths_s'])} s (N rows), clean and with white noise "
+        f"of {', '.join(f'{x:g}' for x in c['noise_mrad'])} mrad (the same draws scaled). Batch "
+        "least squares (eq. 10, r = 1) and bias-compensated least squares (told the noise's std) "
         "at each selection step M: per-run median [5%, 95%], and the errors-in-variables ceiling "
         "5/(16 M h) that least squares on noise alone tends to.</p>"
     )
@@ -488,7 +518,8 @@ def section(
             [
                 {
                     "M (step s)": f"{r['stride']} ({_f(r['step_s'])})",
-                    "data": r["data"],
+                    "N rows (s)": f"{r['rows']} ({_f(r['length_s'])})",
+                    "noise (mrad)": _f(r["noise_mrad"]),
                     "estimator": r["estimator"],
                     "a median [5-95%]": f"{_f(r['a_median'])} [{_f(r['a_p05'])}, "
                     f"{_f(r['a_p95'])}]",
@@ -499,8 +530,8 @@ def section(
                 }
                 for r in bias
             ],
-            ["M (step s)", "data", "estimator", "a median [5-95%]", "b median", "a pooled",
-             "ceiling 5/(16Mh)", "runs unsolved"],
+            ["M (step s)", "N rows (s)", "noise (mrad)", "estimator", "a median [5-95%]",
+             "b median", "a pooled", "ceiling 5/(16Mh)", "runs unsolved"],
         )
     )
     parts.append(_joins(read_csv(folder / "joins.csv")))
