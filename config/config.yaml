@@ -248,15 +248,17 @@ identification:  # the identification study (aptrack.idstudy, one job): eq. (10)
   paths:  # name: a path of aptrack.modelpaths; the paper's own path and data elsewhere are unchanged. The default runs the two model paths, 10 s each (the time budget); config/large.yaml adds the paper's path and the faster one and lengthens them
     singer: {kind: singer, duration_s: 10, segment_s: 5, tau_s: 2.0, accel_mrad_s2: 50}  # acceleration steps of 50 mrad/s^2 (three times the paper path's largest) decaying with tau = 2 s: eq. (2) with a = -0.5 1/s, b = 0, the model Singer's filter assumes
     jerk: {kind: jerk, duration_s: 10, segment_s: 2.5, jerk_mrad_s3: 10}  # constant jerk of 10 mrad/s^3 switching sign every 2.5 s (acceleration a triangle of 25 mrad/s^2): eq. (2) with a = 0, b != 0, which no constant-acceleration model follows without lag
-  variants:  # the trackers on every path: a name of the variants section ({} = as defined there) or a new variant; the default runs the paper's pair, Singer's model, the bias-compensated identification and the joint particles, config/large.yaml every variant
+  variants:  # the trackers on every path: a name of the variants section ({} = as defined there) or a new variant; the default runs the paper's pair, Singer's and the current statistical model, the bias-compensated identification and the joint particles, config/large.yaml every variant
     kalman: {}  # the paper's baseline, constant acceleration
     singer: {}  # Singer's model with its default tau: the fixed (a, 0)
+    cs: {}  # the current statistical model: an adaptive-mean baseline the issue names beside CA and Singer
     rls_pf: {}  # the paper's method as the release runs it (prior, guard, bounds, gate)
     rls_kf_bc: {method: rls_kf, identify_stride: 50, forgetting: 0.998, estimator: bias_compensated}  # rows on samples 1 s apart (the ceiling at 0.31 1/s) with the noise's moments removed: unbiased in expectation; a memory of 500 rows (10 s) spans the 5 s stencil twice
     joint_pf: {method: joint_pf, n_particles: 500}  # state and (a, b) in one particle filter (Liu and West's kernel): identification without a regression, so without its bias; half the PF's particles, for the default's time budget (config/large.yaml runs 2000)
   verdict:  # paired RMSE ratios [tracker without identification, tracker with it]: above 1, identification helps
     - [kalman, rls_kf_bc]  # bias compensation against the model it starts from
     - [singer, rls_kf_bc]  # against the fixed Singer model
+    - [cs, rls_kf_bc]  # against the current statistical model
     - [kalman, rls_pf]  # the paper's own pair
     - [kalman, joint_pf]  # the joint particles against the model they start from
 

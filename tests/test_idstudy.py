@@ -173,7 +173,7 @@ def test_every_variant_starts_from_the_studys_hand_over_prior(cfg) -> None:
         (lambda s: s["variants"].update(nope={}), "identification.variants.nope"),
         (lambda s: s["variants"].update(x={"method": "kalman", "forgetting": 0.9}),
          "identification.variants.x.forgetting"),
-        (lambda s: s["verdict"].append(["kalman", "nope"]), "identification.verdict[4]"),
+        (lambda s: s["verdict"].append(["kalman", "nope"]), "identification.verdict[5]"),
         (lambda s: s["paths"]["singer"].update(segment_s=99), "identification.paths.singer"),
         (lambda s: s["paths"].update(p={"kind": "wall", "window_s": [100, 30], "rate_scale": 1}),
          "identification.paths.p.window_s"),
