@@ -153,6 +153,15 @@ def test_section_renders_from_the_jobs_files(cfg, study) -> None:
     assert "joint_pf against kalman" in text and "straddling rows" in text
 
 
+def test_rows_as_long_as_the_segments_are_named(cfg) -> None:
+    # The 1 s stride's rows span 5 s: the default singer path's 5 s segments hold none whole.
+    rows = {(r["tracker"], r["path"]): r for r in idstudy.stencil_rows(cfg)}
+    assert rows[("rls_kf_bc", "singer")]["span_s"] == pytest.approx(5.0)
+    assert rows[("rls_pf", "singer")]["span_s"] == pytest.approx(0.1)
+    text = idstudy._stencils(cfg)
+    assert "rls_kf_bc on singer" in text and "rls_pf on" not in text
+
+
 def test_every_variant_starts_from_the_studys_hand_over_prior(cfg) -> None:
     wide = cfg["identification"]["prior_std"]
     assert wide != cfg["trackers"]["prior_std"]

@@ -467,6 +467,45 @@ def _joins(rows: Sequence[Mapping[str, str]]) -> str:
     return text + _table(summary, list(summary[0]))
 
 
+def stencil_rows(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Each identifying variant's row span 5 M h against each model path's segment length.
+
+    A variant whose rows span a segment or more has no row inside a later segment: what it
+    identifies there is the join's (a, b), whatever its estimator.
+    """
+    h = float(cfg["scenario"]["h"])
+    out = []
+    for name, spec in variants(cfg).items():
+        method, params = tracker_options(cfg, spec)
+        if not trackers.entry(method).identifies or "identify_stride" not in params:
+            continue
+        span = 5 * int(params["identify_stride"]) * h
+        for path, p in cfg["identification"]["paths"].items():
+            if p["kind"] != "wall":
+                out.append(
+                    {"tracker": name, "path": path, "span_s": span, "segment_s": p["segment_s"]}
+                )
+    return out
+
+
+def _stencils(cfg: Mapping[str, Any]) -> str:
+    """A sentence naming the variants whose rows are as long as a path's segments."""
+    long = [r for r in stencil_rows(cfg) if r["span_s"] >= r["segment_s"] - 1e-9]
+    if not long:
+        return ""
+    items = "; ".join(
+        f"{r['tracker']} on {r['path']} (rows of {r['span_s']:g} s, segments of "
+        f"{r['segment_s']:g} s)"
+        for r in long
+    )
+    return (
+        "<p>Rows as long as the segments: " + html.escape(items) + ". Every row of these "
+        "variants that ends after the first segment straddles a join, so there they identify "
+        "the joins, not the segment's (a, b): a test of the estimator needs segments longer "
+        "than its rows (config/large.yaml's singer path).</p>"
+    )
+
+
 def section(
     cfg: Mapping[str, Any], folder: str | Path = FOLDER, figure: str | Path = FIGURE
 ) -> str:
@@ -535,6 +574,7 @@ def section(
         )
     )
     parts.append(_joins(read_csv(folder / "joins.csv")))
+    parts.append(_stencils(cfg))
     params = read_csv(folder / "params.csv")
     parts.append(
         "<p>What each identifying tracker uses on each path (median over runs of the (a, b) in "
