@@ -48,6 +48,14 @@ sweeps:
       - {trackers.forgetting: 0.995}
       - {trackers.forgetting: 0.998}
       - {trackers.forgetting: 0.999}
+    forgetting_directional:  # the forgetting sweep again with directional forgetting and no wind-up guard: the default's guard fixes the memory at about 1150 rows whatever r (the section on the identification's memory), so the sweep above measures the guard; here r sets the memory (the PF on its numpy engine, which runs this mode)
+      - {trackers.forgetting: 0.9, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.95, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.98, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.99, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.995, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.998, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.999, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
     particles:
       - {trackers.n_particles: 100}
       - {trackers.n_particles: 300}
