@@ -70,6 +70,9 @@ def tiny_config(base: dict) -> dict:
     ident["runs"] = 2
     ident["strides"] = [1, 5]
     ident["control"] = {**ident["control"], "runs": 2, "duration_s": 20, "lengths_s": [10, 20]}
+    # Its closed loop (seconds of the servo's sub-steps and python-control's import) is tested in
+    # tests/test_idstudy.py; the pipeline's job is the same with it off.
+    ident["closed"] = False
     cfg["airborne"] = {**cfg["airborne"], "runs": 2}  # the moving base on both runs
     cfg["airborne"]["handover"] = {**cfg["airborne"]["handover"], "runs": 2}
     return cfg
