@@ -153,6 +153,28 @@ def test_section_renders_from_the_jobs_files(cfg, study) -> None:
     assert "joint_pf against kalman" in text and "straddling rows" in text
 
 
+def test_a_study_of_a_wall_path_alone_runs(cfg, tmp_path) -> None:
+    # No model path: no joins (a header-only joins.csv), and no stencil sentence.
+    sec = cfg["identification"]
+    small = {
+        **cfg,
+        "identification": {
+            **sec,
+            "closed": False,
+            "strides": [1, 5],
+            "control": {**sec["control"], "runs": 2, "lengths_s": [10]},
+            "paths": {"paper": {"kind": "wall", "window_s": [0, 10], "rate_scale": 1}},
+            "variants": {"kalman": {}, "rls_kf": {"method": "rls_kf"}},
+            "verdict": [["kalman", "rls_kf"]],
+        },
+    }
+    idstudy.run(small, tmp_path)
+    assert read_csv(tmp_path / "joins.csv") == []
+    assert {r["tracker"] for r in read_csv(tmp_path / "params.csv")} == {"rls_kf"}
+    text = idstudy.section(small, tmp_path, tmp_path / "none.png")
+    assert "<li>paper: " in text and "Rows as long" not in text
+
+
 def test_rows_as_long_as_the_segments_are_named(cfg) -> None:
     # The 1 s stride's rows span 5 s: the default singer path's 5 s segments hold none whole.
     rows = {(r["tracker"], r["path"]): r for r in idstudy.stencil_rows(cfg)}

@@ -43,6 +43,11 @@ from .store import read_csv, save_csv, save_npz
 
 #: Where :func:`section`'s answer (figure and verdict) ends and its numbers begin.
 NUMBERS = "<!-- the numbers -->"
+#: The columns of ``joins.csv`` (:func:`join_rows`) and ``params.csv`` (:func:`run_path`).
+JOIN_COLUMNS = ["path", "stride", "segment", "a_true", "rows_inside", "rows_straddling",
+                "a_inside", "a_with_joins"]
+PARAM_COLUMNS = ["path", "tracker", "axis", "segment", *(
+    f"{p}_{k}" for p in "ab" for k in ("true", "median", "p05", "p95"))]
 #: Where the job writes, and the figure.
 FOLDER = "data/identification"
 FIGURE = "figures/identification.png"
@@ -384,7 +389,8 @@ def run(cfg: Mapping[str, Any], folder: str | Path = FOLDER) -> None:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     save_csv(folder / "bias.csv", bias_rows(cfg))
-    save_csv(folder / "joins.csv", join_rows(cfg))
+    # A study of wall paths alone has no joins, of baselines alone no (a, b): header-only files.
+    save_csv(folder / "joins.csv", join_rows(cfg), JOIN_COLUMNS)
     tab1, ratios, params, arrays = [], [], [], {}
     for name in cfg["identification"]["paths"]:
         t1, r, p, s = run_path(cfg, name)
@@ -394,7 +400,7 @@ def run(cfg: Mapping[str, Any], folder: str | Path = FOLDER) -> None:
         arrays.update({f"{name}/{k}": v for k, v in s.items()})
     save_csv(folder / "tab1.csv", tab1)
     save_csv(folder / "ratios.csv", ratios)
-    save_csv(folder / "params.csv", params)
+    save_csv(folder / "params.csv", params, PARAM_COLUMNS)
     save_npz(folder / "series.npz", **arrays)
 
 
