@@ -220,3 +220,22 @@ def test_bad_values_are_refused_naming_the_key(default_config, edit, key) -> Non
     with pytest.raises(config.ConfigError) as exc:
         config.validate(c)
     assert str(exc.value).startswith(f"config error: {key}"), str(exc.value)
+
+
+def test_figure_draws_the_truth_black_and_on_top() -> None:
+    from matplotlib.colors import to_hex
+
+    from aptrack import plots_identification
+
+    t = np.arange(50) * 0.02
+    truth = np.zeros((2, 50, 2))
+    rough = np.random.default_rng(0).normal(0, 1.0, (2, 50, 2))
+    series = {"p/t": t, "p/params": truth, "p/smooth": truth + 0.01, "p/rough": rough}
+    names = [f"v{i}" for i in range(12)] + ["smooth", "rough"]
+    fig = plots_identification.params_figure(series, ["p"], names)
+    for ax in fig.axes:
+        lines = {line.get_label(): line for line in ax.get_lines()}
+        assert to_hex(lines["true"].get_color()) == "#000000"
+        assert all(to_hex(lines[k].get_color()) != "#000000" for k in ("smooth", "rough"))
+        assert lines["true"].get_zorder() > lines["smooth"].get_zorder()
+        assert lines["smooth"].get_zorder() > lines["rough"].get_zorder()
