@@ -1222,7 +1222,7 @@ rule identification:
         svg="figures/identification.svg",
     params:
         cfg=sections("identification", "trackers", "variants", "measurement", "metrics",
-                     "scenario", "seed", "figures"),
+                     "scenario", "seed", "figures", "loop", "platforms"),
     log:
         "logs/identification.log",
     benchmark:

@@ -244,24 +244,30 @@ real_motion:  # the study of the trajectories above, open and closed loop
 
 identification:  # the identification study (aptrack.idstudy, one job): eq. (10)'s bias on a positive control, the identification's unbiased variants, and paths where the model of eq. (2) matters, each with its Tab. 1; sized for the default's time budget, config/large.yaml runs the full study
   runs: 4  # paired noise realisations per path (the sensor of measurement.meas_std_mrad, each path its own stream): the fewest with a t interval, the default's budget; config/large.yaml runs 100
+  closed: true  # Tab. 1 on every path in the closed pointing loop too (the loop section's camera, servo and noise, paired with the open loop's runs), the oracle's floor beside it: the paper's Tab. 1 is a test bed's, and a tracker's lag and losses of lock become pointing errors only there
+  prior_std: [2.0e-4, 0.15, 0.1]  # every tracker's hand-over prior on the study's paths (angle, rate, acceleration std; null = the trackers section's), twice the largest initial value of the study's paths as the trackers section's is sized for the paper's path: the angle as there; the rate 150 mrad/s, twice the fast path's 75 mrad/s at t = 0 (the trackers section's 50 mrad/s puts it at 1.5 std); the acceleration 100 mrad/s^2, twice the singer path's step of 50 mrad/s^2 at t = 0, which the trackers section's 10 mrad/s^2 puts at 5 std, where no particle starts and the joint particles' (a, b) learn from a transient their states cannot follow
   strides: [1, 5, 25, 50]  # selection steps M (frames) of the bias table: consecutive frames (the paper's reading), then 0.1, 0.5 and 1 s, where the ceiling 5/(16 M h) falls from 15.6 to 0.31 1/s
   control:  # the positive control: eq. (2) with known (a, b), transients from random rate and acceleration, clean and noisy
     a: -0.5  # 1/s: Singer's a = -1/tau for tau = 2 s, a manoeuvre's decay of the order of the paper's segments
     b: 0.01  # rad/s^3: a jerk of 10 mrad/s^3, the order of the rls_prior_std's b
     duration_s: 60  # per run: 30 time constants, the transient and its settled tail
+    lengths_s: [10, 30, 60]  # N: each run's first 10 s (the default model paths' length), 30 s and the whole 60 s, how the error falls with the samples
+    noise_mrad: [0.2, 1.0]  # white noise std beside the clean data: the sensor's (measurement.meas_std_mrad) and five times it, how the bias grows with the noise
     runs: 20  # transients pooled and spread over: enough for the 5-95% band
   paths:  # name: a path of aptrack.modelpaths; the paper's own path and data elsewhere are unchanged. The default runs the two model paths, 10 s each (the time budget); config/large.yaml adds the paper's path and the faster one and lengthens them
     singer: {kind: singer, duration_s: 10, segment_s: 5, tau_s: 2.0, accel_mrad_s2: 50}  # acceleration steps of 50 mrad/s^2 (three times the paper path's largest) decaying with tau = 2 s: eq. (2) with a = -0.5 1/s, b = 0, the model Singer's filter assumes
     jerk: {kind: jerk, duration_s: 10, segment_s: 2.5, jerk_mrad_s3: 10}  # constant jerk of 10 mrad/s^3 switching sign every 2.5 s (acceleration a triangle of 25 mrad/s^2): eq. (2) with a = 0, b != 0, which no constant-acceleration model follows without lag
-  variants:  # the trackers on every path: a name of the variants section ({} = as defined there) or a new variant; the default runs the paper's pair, Singer's model, the bias-compensated identification and the joint particles, config/large.yaml every variant
+  variants:  # the trackers on every path: a name of the variants section ({} = as defined there) or a new variant; the default runs the paper's pair, Singer's and the current statistical model, the bias-compensated identification and the joint particles, config/large.yaml every variant
     kalman: {}  # the paper's baseline, constant acceleration
     singer: {}  # Singer's model with its default tau: the fixed (a, 0)
+    cs: {}  # the current statistical model: an adaptive-mean baseline the issue names beside CA and Singer
     rls_pf: {}  # the paper's method as the release runs it (prior, guard, bounds, gate)
     rls_kf_bc: {method: rls_kf, identify_stride: 50, forgetting: 0.998, estimator: bias_compensated}  # rows on samples 1 s apart (the ceiling at 0.31 1/s) with the noise's moments removed: unbiased in expectation; a memory of 500 rows (10 s) spans the 5 s stencil twice
     joint_pf: {method: joint_pf, n_particles: 500}  # state and (a, b) in one particle filter (Liu and West's kernel): identification without a regression, so without its bias; half the PF's particles, for the default's time budget (config/large.yaml runs 2000)
   verdict:  # paired RMSE ratios [tracker without identification, tracker with it]: above 1, identification helps
     - [kalman, rls_kf_bc]  # bias compensation against the model it starts from
     - [singer, rls_kf_bc]  # against the fixed Singer model
+    - [cs, rls_kf_bc]  # against the current statistical model
     - [kalman, rls_pf]  # the paper's own pair
     - [kalman, joint_pf]  # the joint particles against the model they start from
 

@@ -48,6 +48,14 @@ sweeps:
       - {trackers.forgetting: 0.995}
       - {trackers.forgetting: 0.998}
       - {trackers.forgetting: 0.999}
+    forgetting_directional:  # the forgetting sweep again with directional forgetting and no wind-up guard: the default's guard fixes the memory at about 1150 rows whatever r (the section on the identification's memory), so the sweep above measures the guard; here r sets the memory (the PF on its numpy engine, which runs this mode)
+      - {trackers.forgetting: 0.9, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.95, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.98, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.99, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.995, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.998, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
+      - {trackers.forgetting: 0.999, trackers.forgetting_mode: directional, trackers.rls_windup_factor: null}
     particles:
       - {trackers.n_particles: 100}
       - {trackers.n_particles: 300}
@@ -99,8 +107,9 @@ real_motion:
     variants: [rls_pf, kalman, rls_kf, rls_pf_plain, rls_pf_fixed]  # every open-loop tracker
 identification:  # the full identification study (each key replaces the default's)
   runs: 100  # paired runs per path: CIs about five times narrower than the default's 4
+  closed: true  # every variant in the closed loop too, as the default: the full study's verdict in both loops
   strides: [1, 2, 5, 10, 15, 25, 35, 50]  # dense selection steps, 0.02 to 1 s
-  control: {a: -0.5, b: 0.01, duration_s: 60, runs: 200}  # the default's control on ten times the runs
+  control: {a: -0.5, b: 0.01, duration_s: 60, runs: 200, lengths_s: [10, 20, 30, 60], noise_mrad: [0.05, 0.2, 1.0]}  # the default's control on ten times the runs, more lengths and a quarter of the sensor's noise too
   paths:  # the default's two model paths, longer, and the paper's path and the faster one
     paper: {kind: wall, window_s: [0, 120], rate_scale: 1}  # the paper's whole path
     fast: {kind: wall, window_s: [0, 30], rate_scale: 5}  # the paper's first circle with five times the angles: its 6 deg/s read as the turntable's slew rate (about five times our rates); longer windows of the scaled path leave the elevation's range
@@ -119,7 +128,7 @@ identification:  # the full identification study (each key replaces the default'
     rls_kf_directional: {method: rls_kf, identify_stride: 50, forgetting: 0.998, forgetting_mode: directional, rls_windup_factor: null}  # directional forgetting in place of the guard
     rls_pf_bc: {method: rls_pf, identify_stride: 50, forgetting: 0.998, estimator: bias_compensated}  # the bias-compensated identification driving the paper's PF
     joint_pf: {method: joint_pf, n_particles: 2000}  # state and (a, b) in one particle filter: twice the PF's particles for the two dimensions more
-    joint_pf_wide: {method: joint_pf, n_particles: 2000, prior_std: [2.0e-4, 0.05, 0.1]}  # the same with a hand-over prior whose acceleration std (100 mrad/s^2) covers the model paths' initial 50 mrad/s^2, which the default's 10 mrad/s^2 puts at five std
+    joint_pf_narrow: {method: joint_pf, n_particles: 2000, prior_std: [2.0e-4, 0.05, 0.01]}  # the same from the trackers section's hand-over prior, whose acceleration std (10 mrad/s^2) puts the singer path's initial 50 mrad/s^2 at five std: what the study's prior_std changes
   verdict:  # [without identification, with it]
     - [kalman, rls_kf]  # the release's identification
     - [kalman, rls_kf_literal]  # eq. (10) as printed
@@ -132,7 +141,7 @@ identification:  # the full identification study (each key replaces the default'
     - [kalman, rls_pf_bc]  # the paper's pair with the bias removed
     - [kalman, joint_pf]  # the joint particles
     - [singer, joint_pf]  # against Singer's fixed model
-    - [kalman, joint_pf_wide]  # the joint particles with the wide acceleration prior
+    - [kalman, joint_pf_narrow]  # the joint particles from the trackers section's narrow prior
 airborne:  # the full moving-base matrix: every closed-loop variant, every stabilisation mode, on 100 paired runs, with sweeps
   runs: 100  # Tab. 1's closed-loop runs (monte_carlo.runs above is larger): intervals as narrow as the still loop's own
   platform: aircraft  # as in config/config.yaml

@@ -498,9 +498,14 @@ properties:
     description: the identification study (aptrack.idstudy), optional; one job
     type: object
     additionalProperties: false
-    required: [runs, strides, control, paths, variants, verdict]
+    required: [runs, closed, prior_std, strides, control, paths, variants, verdict]
     properties:
       runs: {type: integer, minimum: 2, maximum: 100000}
+      closed: {type: boolean}
+      prior_std:
+        oneOf:
+          - {type: "null"}
+          - {type: array, minItems: 3, maxItems: 3, items: {$ref: "#/$defs/positive"}}
       strides:
         type: array
         minItems: 1
@@ -509,12 +514,22 @@ properties:
       control:
         type: object
         additionalProperties: false
-        required: [a, b, duration_s, runs]
+        required: [a, b, duration_s, runs, lengths_s, noise_mrad]
         properties:
           a: {type: number, maximum: 0}
           b: {type: number}
           duration_s: {$ref: "#/$defs/positive"}
           runs: {type: integer, minimum: 1, maximum: 100000}
+          lengths_s:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {$ref: "#/$defs/positive"}
+          noise_mrad:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {$ref: "#/$defs/positive"}
       paths:
         type: object
         minProperties: 1

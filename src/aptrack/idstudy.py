@@ -5,14 +5,19 @@ Three parts, one pipeline job (``python -m aptrack identification``), from the c
 
 1. **The bias** (:func:`bias_rows`): positive controls, eq. (2) with the known (a, b) of
    ``control``, ``control.runs`` transients (rate and acceleration drawn at t = 0, so that a and
-   b are separately identifiable), clean and with the sensor's noise; batch least squares
-   (eq. 10 with r = 1), bias-compensated least squares and the errors-in-variables ceiling
-   5 / (16 M h) at every selection step M of ``strides``.
+   b are separately identifiable), clean and with the noise levels of ``control.noise_mrad``,
+   on their first ``control.lengths_s`` seconds; batch least squares (eq. 10 with r = 1),
+   bias-compensated least squares (eq. 5-6's noise moments removed) and the errors-in-variables
+   ceiling 5 / (16 M h) at every selection step M of ``strides``.
 2. **Tab. 1 on each path** (:func:`run_path`): the paths of ``paths`` (:mod:`aptrack.modelpaths`),
    measured by the paper's sensor on their own noise streams (``runs`` paired runs), tracked by
    every variant of ``variants`` (the identification's variants and the baselines) with the
-   config's tracker seed, scored by the one evaluation path (:func:`aptrack.experiment.evaluate`)
-   with CIs; the ``verdict`` pairs (a baseline, an identifying tracker) as paired ratios.
+   config's tracker seed, in the open loop (the estimator's prediction error) and, with
+   ``closed``, in the closed pointing loop too (:func:`closed_pointing`: camera, tracker and
+   servo of the ``loop`` section, the same runs' noise, the pointing error, with the oracle's
+   floor), scored by the one evaluation path (:func:`aptrack.experiment.evaluate`) with CIs;
+   the ``verdict`` pairs (a baseline, an identifying tracker) as paired ratios, per loop. Every
+   tracker starts from the study's hand-over prior ``prior_std`` (:func:`tracker_options`).
 3. **Identified against true (a, b)** per path, variant, axis and segment (the median over runs
    of the (a, b) in use over each segment's second half, where the identification has had time),
    against the path's true (a, b) or, on the wall paths, the clean-data fit: eq. (10) on the
@@ -36,6 +41,13 @@ from . import experiment, identify, model, modelpaths, realmotion, trackers, unb
 from .config import ConfigError
 from .store import read_csv, save_csv, save_npz
 
+#: Where :func:`section`'s answer (figure and verdict) ends and its numbers begin.
+NUMBERS = "<!-- the numbers -->"
+#: The columns of ``joins.csv`` (:func:`join_rows`) and ``params.csv`` (:func:`run_path`).
+JOIN_COLUMNS = ["path", "stride", "segment", "a_true", "rows_inside", "rows_straddling",
+                "a_inside", "a_with_joins"]
+PARAM_COLUMNS = ["path", "tracker", "axis", "segment", *(
+    f"{p}_{k}" for p in "ab" for k in ("true", "median", "p05", "p95"))]
 #: Where the job writes, and the figure.
 FOLDER = "data/identification"
 FIGURE = "figures/identification.png"
@@ -54,6 +66,20 @@ def variants(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         name: {**cfg["variants"].get(name, {}), **spec}
         for name, spec in cfg["identification"]["variants"].items()
     }
+
+
+def tracker_options(cfg: Mapping[str, Any], spec: Mapping[str, Any]) -> tuple[str, dict]:
+    """A study variant's method and its options: the ``trackers`` section's, then its own.
+
+    ``identification.prior_std`` (unless null) replaces the ``trackers`` section's hand-over
+    prior for every variant alike; a variant that sets ``prior_std`` keeps its own.
+    """
+    spec = dict(spec)
+    method = spec.pop("method")
+    shared = dict(cfg["trackers"])
+    if cfg["identification"].get("prior_std") is not None:
+        shared["prior_std"] = cfg["identification"]["prior_std"]
+    return method, {**trackers.entry(method).select(shared), **spec}
 
 
 def check(cfg: Mapping[str, Any]) -> None:
@@ -97,20 +123,28 @@ def check(cfg: Mapping[str, Any]) -> None:
             raise ConfigError(
                 where, f"{length_s:g} s holds fewer than 10 rows' span at the largest stride"
             )
-    if sec["control"]["duration_s"] / h < 10 * max(sec["strides"]):
-        raise ConfigError(
-            "identification.control.duration_s", "too short for the largest of strides"
-        )
+    c = sec["control"]
+    for i, length in enumerate(c["lengths_s"]):
+        if length > c["duration_s"] + 1e-9:
+            raise ConfigError(
+                f"identification.control.lengths_s[{i}]",
+                f"{length:g} s is longer than control.duration_s ({c['duration_s']:g} s)",
+            )
+        if length / h < 10 * max(sec["strides"]):
+            raise ConfigError(
+                f"identification.control.lengths_s[{i}]", "too short for the largest of strides"
+            )
 
 
 # ----------------------------------------------------------------------------- 1. the bias
 
 
 def control_series(cfg: Mapping[str, Any], seed: np.random.SeedSequence) -> dict[str, np.ndarray]:
-    """The positive control: ``control.runs`` transients of eq. (2), clean and measured.
+    """The positive control: ``control.runs`` transients of eq. (2), clean, and unit noise.
 
-    Rate and acceleration at t = 0 are N(0, 0.02) (rad/s, rad/s^2), of the paths' order; the
-    noise is the sensor's (``measurement.meas_std_mrad``), drawn from ``seed``'s second child.
+    Rate and acceleration at t = 0 are N(0, 0.02) (rad/s, rad/s^2), of the paths' order. ``noise``
+    is standard normal, drawn from ``seed``'s second child; every noise level of ``noise_mrad``
+    scales the same draws, so that the levels are paired.
     """
     c = cfg["identification"]["control"]
     h = float(cfg["scenario"]["h"])
@@ -120,58 +154,77 @@ def control_series(cfg: Mapping[str, Any], seed: np.random.SeedSequence) -> dict
     rng = np.random.default_rng(init)
     x0 = np.stack([np.zeros(runs), *rng.normal(0.0, 0.02, (2, runs))], axis=-1)
     x = model.simulate(c["a"], c["b"], h, n, x0)[..., 0]
-    s = float(cfg["measurement"]["meas_std_mrad"]) * 1e-3
-    z = x + s * np.random.default_rng(noise).standard_normal(x.shape)
-    return {"clean": x, "noisy": z}
+    return {"clean": x, "noise": np.random.default_rng(noise).standard_normal(x.shape)}
+
+
+def control_noise_levels(cfg: Mapping[str, Any]) -> list[float]:
+    """The control's noise levels, mrad: 0 (clean) and those of ``control.noise_mrad``."""
+    return [0.0, *(float(s) for s in cfg["identification"]["control"]["noise_mrad"])]
+
+
+def _spread(values: np.ndarray) -> np.ndarray:
+    """5%, 50% and 95% of the solved runs' values; NaN where no run was solved."""
+    ok = values[np.isfinite(values)]
+    return np.percentile(ok, [5, 50, 95]) if ok.size else np.full(3, np.nan)
 
 
 def bias_rows(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """Batch LS and bias-compensated LS of the control at every stride, clean and noisy.
+    """Batch LS and bias-compensated LS of the control at every stride, length and noise level.
 
-    Per run (the spread is the runs'), the median and 5-95% of a and b, and the pooled estimate
-    over all runs; the ceiling is 5 / (16 M h), where least squares on noise alone goes.
+    The error against the selection step M (``strides``), the number of samples N (the first
+    ``lengths_s`` seconds of every run) and the noise (``noise_mrad``, 0 = clean). Per run (the
+    spread is the runs'), the median and 5-95% of a and b, and the pooled estimate over all
+    runs; the ceiling is 5 / (16 M h), where least squares on noise alone goes.
     """
     sec = cfg["identification"]
+    c = sec["control"]
     h = float(cfg["scenario"]["h"])
-    s = float(cfg["measurement"]["meas_std_mrad"]) * 1e-3
     data = control_series(cfg, realmotion.noise_seed(int(cfg["seed"]), "identification/control"))
     rows = []
     for stride in sec["strides"]:
         H = stride * h
-        for kind, x in data.items():
-            phi, lam = unbiased.strided_regressors(x, h, stride)
-            for estimator in ("ls", "bias_compensated"):
-                if estimator == "ls":
-                    per_run = identify.weighted_least_squares(phi, lam, 1.0)
-                    pooled = identify.weighted_least_squares(phi.reshape(-1), lam.reshape(-1, 2), 1)
-                else:
-                    sd = s if kind == "noisy" else 0.0
-                    per_run = unbiased.bias_compensated_least_squares(phi, lam, 1.0, sd, H)
-                    pooled = unbiased.bias_compensated_least_squares(
-                        phi.reshape(-1), lam.reshape(-1, 2), 1.0, sd, H
+        for length in c["lengths_s"]:
+            n = round(length / h)
+            for noise_mrad in control_noise_levels(cfg):
+                sd = noise_mrad * 1e-3
+                x = data["clean"][:, :n] + sd * data["noise"][:, :n]
+                phi, lam = unbiased.strided_regressors(x, h, stride)
+                for estimator in ("ls", "bias_compensated"):
+                    if estimator == "ls":
+                        per_run = identify.weighted_least_squares(phi, lam, 1.0)
+                        pooled = identify.weighted_least_squares(
+                            phi.reshape(-1), lam.reshape(-1, 2), 1.0
+                        )
+                    else:
+                        per_run = unbiased.bias_compensated_least_squares(phi, lam, 1.0, sd, H)
+                        pooled = unbiased.bias_compensated_least_squares(
+                            phi.reshape(-1), lam.reshape(-1, 2), 1.0, sd, H
+                        )
+                    a05, a50, a95 = _spread(per_run[:, 0])
+                    b05, b50, b95 = _spread(per_run[:, 1])
+                    rows.append(
+                        {
+                            "stride": stride,
+                            "step_s": H,
+                            "length_s": length,
+                            "rows": phi.shape[-1],
+                            "noise_mrad": noise_mrad,
+                            "data": "clean" if noise_mrad == 0 else "noisy",
+                            "estimator": estimator,
+                            "a_true": c["a"],
+                            "b_true": c["b"],
+                            "ceiling_a": 5.0 / (16.0 * H),
+                            "a_pooled": float(pooled[0]),
+                            "b_pooled": float(pooled[1]),
+                            "a_median": a50,
+                            "a_p05": a05,
+                            "a_p95": a95,
+                            "b_median": b50,
+                            "b_p05": b05,
+                            "b_p95": b95,
+                            "unsolved": int(np.sum(~np.isfinite(per_run[:, 0]))),
+                        }
                     )
-                a05, a50, a95 = np.nanpercentile(per_run[:, 0], [5, 50, 95])
-                b05, b50, b95 = np.nanpercentile(per_run[:, 1], [5, 50, 95])
-                rows.append(
-                    {
-                        "stride": stride,
-                        "step_s": H,
-                        "data": kind,
-                        "estimator": estimator,
-                        "a_true": sec["control"]["a"],
-                        "b_true": sec["control"]["b"],
-                        "ceiling_a": 5.0 / (16.0 * H),
-                        "a_pooled": float(pooled[0]),
-                        "b_pooled": float(pooled[1]),
-                        "a_median": a50,
-                        "a_p05": a05,
-                        "a_p95": a95,
-                        "b_median": b50,
-                        "b_p05": b05,
-                        "b_p95": b95,
-                        "unsolved": int(np.sum(~np.isfinite(per_run[:, 0]))),
-                    }
-                )
     return rows
 
 
@@ -278,9 +331,7 @@ def run_path(
     ends = np.r_[data["starts"][1:], t[-1] + h]
     param_rows = []
     for variant, spec in variants(cfg).items():
-        spec = dict(spec)
-        method = spec.pop("method")
-        params = {**trackers.entry(method).select(cfg["trackers"]), **spec}
+        method, params = tracker_options(cfg, spec)
         res = trackers.track(z, h, method, seed=experiment.tracker_seed(cfg), **params)
         predictions[variant] = res.predicted
         if res.params is None:
@@ -300,11 +351,34 @@ def run_path(
                          f"{p}_p95": hi}
                     )
                 param_rows.append(row)
-    per_run, _ = experiment.evaluate(truth, t, predictions, cfg)
-    extra = {"path": name}
-    tab1 = evaluate_mod.summarise(per_run, cfg, extra)
-    ratios = experiment.ratio_rows(per_run, cfg, [tuple(p) for p in sec["verdict"]], extra)
+    pointing = {"open": predictions}
+    if sec["closed"]:
+        pointing["closed"] = closed_pointing(cfg, data)
+    tab1, ratios = [], []
+    for loop_name, tracks in pointing.items():
+        per_run, _ = experiment.evaluate(truth, t, tracks, cfg)
+        extra = {"path": name, "loop": loop_name}
+        tab1 += evaluate_mod.summarise(per_run, cfg, extra)
+        ratios += experiment.ratio_rows(per_run, cfg, [tuple(p) for p in sec["verdict"]], extra)
     return tab1, ratios, param_rows, series
+
+
+def closed_pointing(cfg: Mapping[str, Any], data: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """Every study variant, and the oracle, in the closed loop on the path's runs: the pointing.
+
+    The loop is the config's ``loop`` section (:func:`aptrack.experiment.closed_loop`), its
+    camera's noise the open loop's measurement noise of the same runs, so that the two loops
+    are paired run by run. The oracle (the true angle and rate as the command) is the floor
+    the servo's own lag sets, which separates it from what each tracker adds.
+    """
+    from . import loop
+
+    out = {}
+    for variant, spec in variants(cfg).items():
+        method, params = tracker_options(cfg, spec)
+        out[variant] = experiment.closed_loop(cfg, method, params, data).pointing
+    out[loop.ORACLE] = experiment.closed_loop(cfg, loop.ORACLE, {}, data).pointing
+    return out
 
 
 def run(cfg: Mapping[str, Any], folder: str | Path = FOLDER) -> None:
@@ -315,7 +389,8 @@ def run(cfg: Mapping[str, Any], folder: str | Path = FOLDER) -> None:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     save_csv(folder / "bias.csv", bias_rows(cfg))
-    save_csv(folder / "joins.csv", join_rows(cfg))
+    # A study of wall paths alone has no joins, of baselines alone no (a, b): header-only files.
+    save_csv(folder / "joins.csv", join_rows(cfg), JOIN_COLUMNS)
     tab1, ratios, params, arrays = [], [], [], {}
     for name in cfg["identification"]["paths"]:
         t1, r, p, s = run_path(cfg, name)
@@ -325,7 +400,7 @@ def run(cfg: Mapping[str, Any], folder: str | Path = FOLDER) -> None:
         arrays.update({f"{name}/{k}": v for k, v in s.items()})
     save_csv(folder / "tab1.csv", tab1)
     save_csv(folder / "ratios.csv", ratios)
-    save_csv(folder / "params.csv", params)
+    save_csv(folder / "params.csv", params, PARAM_COLUMNS)
     save_npz(folder / "series.npz", **arrays)
 
 
@@ -398,6 +473,45 @@ def _joins(rows: Sequence[Mapping[str, str]]) -> str:
     return text + _table(summary, list(summary[0]))
 
 
+def stencil_rows(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Each identifying variant's row span 5 M h against each model path's segment length.
+
+    A variant whose rows span a segment or more has no row inside a later segment: what it
+    identifies there is the join's (a, b), whatever its estimator.
+    """
+    h = float(cfg["scenario"]["h"])
+    out = []
+    for name, spec in variants(cfg).items():
+        method, params = tracker_options(cfg, spec)
+        if not trackers.entry(method).identifies or "identify_stride" not in params:
+            continue
+        span = 5 * int(params["identify_stride"]) * h
+        for path, p in cfg["identification"]["paths"].items():
+            if p["kind"] != "wall":
+                out.append(
+                    {"tracker": name, "path": path, "span_s": span, "segment_s": p["segment_s"]}
+                )
+    return out
+
+
+def _stencils(cfg: Mapping[str, Any]) -> str:
+    """A sentence naming the variants whose rows are as long as a path's segments."""
+    long = [r for r in stencil_rows(cfg) if r["span_s"] >= r["segment_s"] - 1e-9]
+    if not long:
+        return ""
+    items = "; ".join(
+        f"{r['tracker']} on {r['path']} (rows of {r['span_s']:g} s, segments of "
+        f"{r['segment_s']:g} s)"
+        for r in long
+    )
+    return (
+        "<p>Rows as long as the segments: " + html.escape(items) + ". Every row of these "
+        "variants that ends after the first segment straddles a join, so there they identify "
+        "the joins, not the segment's (a, b): a test of the estimator needs segments longer "
+        "than its rows (config/large.yaml's singer path).</p>"
+    )
+
+
 def section(
     cfg: Mapping[str, Any], folder: str | Path = FOLDER, figure: str | Path = FIGURE
 ) -> str:
@@ -405,13 +519,42 @@ def section(
     folder = Path(folder)
     axis = cfg["metrics"]["tab1_axis"]
     h = float(cfg["scenario"]["h"])
-    parts = ["<h2>Identification without the bias, and paths where the model matters</h2>"]
+    ratios = [
+        r for r in read_csv(folder / "ratios.csv")
+        if r["axis"] == axis and r["indicator"] == "rmse"
+    ]
+    # Answer first: the figure and the verdict per path; the numbers behind them follow.
+    lead = ["<h2>Identification without the bias, and paths where the model matters</h2>"]
+    if Path(figure).exists():
+        data = base64.b64encode(Path(figure).read_bytes()).decode()
+        lead.append(
+            f'<p><img alt="identified (a, b) against the truth" '
+            f'src="data:image/png;base64,{data}" style="max-width:100%"></p>'
+            "<p>The (a, b) each identifying tracker uses (median over runs, azimuth, open loop) "
+            "against the truth (black) on every path.</p>"
+        )
+    by_path: dict[str, list[str]] = {}
+    for r in ratios:
+        by_path.setdefault(r["path"], []).append(
+            f"{r['denominator']} against {r['numerator']} ({r['loop']}): {verdict(r)}"
+        )
+    lead.append(
+        "<p>The verdict on \"identification improves tracking\" per path (paired RMSE ratios, "
+        f"{axis}, 95% CI; the tables below give the numbers):</p><ul>"
+        + "".join(
+            f"<li>{html.escape(p)}: {html.escape('; '.join(v))}.</li>" for p, v in by_path.items()
+        )
+        + "</ul>"
+    )
+    parts = [NUMBERS]
     c = cfg["identification"]["control"]
     bias = read_csv(folder / "bias.csv")
     parts.append(
         f"<p>Positive control: eq. (2) with a = {c['a']:g} 1/s, b = {c['b']:g} rad/s^3, "
-        f"{c['runs']} transients of {c['duration_s']:g} s at h = {h:g} s, clean and with the "
-        "sensor's noise. Batch least squares (eq. 10, r = 1) and bias-compensated least squares "
+        f"{c['runs']} transients at h = {h:g} s, their first "
+        f"{', '.join(f'{x:g}' for x in c['lengths_s'])} s (N rows), clean and with white noise "
+        f"of {', '.join(f'{x:g}' for x in c['noise_mrad'])} mrad (the same draws scaled). Batch "
+        "least squares (eq. 10, r = 1) and bias-compensated least squares (told the noise's std) "
         "at each selection step M: per-run median [5%, 95%], and the errors-in-variables ceiling "
         "5/(16 M h) that least squares on noise alone tends to.</p>"
     )
@@ -420,7 +563,8 @@ def section(
             [
                 {
                     "M (step s)": f"{r['stride']} ({_f(r['step_s'])})",
-                    "data": r["data"],
+                    "N rows (s)": f"{r['rows']} ({_f(r['length_s'])})",
+                    "noise (mrad)": _f(r["noise_mrad"]),
                     "estimator": r["estimator"],
                     "a median [5-95%]": f"{_f(r['a_median'])} [{_f(r['a_p05'])}, "
                     f"{_f(r['a_p95'])}]",
@@ -431,11 +575,12 @@ def section(
                 }
                 for r in bias
             ],
-            ["M (step s)", "data", "estimator", "a median [5-95%]", "b median", "a pooled",
-             "ceiling 5/(16Mh)", "runs unsolved"],
+            ["M (step s)", "N rows (s)", "noise (mrad)", "estimator", "a median [5-95%]",
+             "b median", "a pooled", "ceiling 5/(16Mh)", "runs unsolved"],
         )
     )
     parts.append(_joins(read_csv(folder / "joins.csv")))
+    parts.append(_stencils(cfg))
     params = read_csv(folder / "params.csv")
     parts.append(
         "<p>What each identifying tracker uses on each path (median over runs of the (a, b) in "
@@ -463,43 +608,49 @@ def section(
              "b used [5-95%]"],
         )
     )
-    if Path(figure).exists():
-        data = base64.b64encode(Path(figure).read_bytes()).decode()
-        parts.append(
-            f'<p><img alt="identified (a, b) against the truth" '
-            f'src="data:image/png;base64,{data}" style="max-width:100%"></p>'
-        )
     tab1 = read_csv(folder / "tab1.csv")
     rows = [
         r for r in tab1 if r["axis"] == axis and r["indicator"] in ("rmse", "lose_tracking")
     ]
     by = {}
     for r in rows:
-        key = (r["path"], r["tracker"])
-        by.setdefault(key, {"path": r["path"], "tracker": r["tracker"]})
+        key = (r["path"], r["loop"], r["tracker"])
+        by.setdefault(key, {"path": r["path"], "loop": r["loop"], "tracker": r["tracker"]})
         by[key][r["indicator"]] = (
             f"{_f(r['mean'])} [{_f(r['ci_low'])}, {_f(r['ci_high'])}]"
         )
     runs = cfg["identification"]["runs"]
+    closed = (
+        "; closed: the pointing error of the closed loop (camera, tracker, servo) on the same "
+        "runs' noise, the oracle the servo's own floor"
+        if cfg["identification"]["closed"]
+        else ""
+    )
+    prior = cfg["identification"]["prior_std"]
+    prior = (
+        f"the study's hand-over prior (acceleration std {1e3 * prior[2]:g} mrad/s^2)"
+        if prior is not None
+        else "the trackers section's hand-over prior"
+    )
     parts.append(
         f"<p>Tab. 1 on each path ({axis} error, mean [95% CI] over {runs} paired runs): RMSE "
-        "(mrad) and time out of the 3 mrad FOV (s).</p>"
+        "(mrad) and time out of the 3 mrad FOV (s). Open: the tracker's prediction error"
+        f"{closed}. Every tracker starts from {prior}.</p>"
     )
-    parts.append(_table(list(by.values()), ["path", "tracker", "rmse", "lose_tracking"]))
-    ratios = [
-        r for r in read_csv(folder / "ratios.csv")
-        if r["axis"] == axis and r["indicator"] == "rmse"
-    ]
     parts.append(
-        "<p>The verdict on \"identification improves tracking\", per path: the paired RMSE "
-        "ratio of a tracker that does not identify over one that does (above 1 with its CI: "
-        "identification helps).</p>"
+        _table(list(by.values()), ["path", "loop", "tracker", "rmse", "lose_tracking"])
+    )
+    parts.append(
+        "<p>The verdict on \"identification improves tracking\", per path and loop: the "
+        "paired RMSE ratio of a tracker that does not identify over one that does (above 1 with "
+        "its CI: identification helps).</p>"
     )
     parts.append(
         _table(
             [
                 {
                     "path": r["path"],
+                    "loop": r["loop"],
                     "ratio": f"{r['numerator']} / {r['denominator']}",
                     "RMSE ratio [95% CI]": f"{_f(r['ratio'])} [{_f(r['ci_low'])}, "
                     f"{_f(r['ci_high'])}]",
@@ -507,19 +658,7 @@ def section(
                 }
                 for r in ratios
             ],
-            ["path", "ratio", "RMSE ratio [95% CI]", "verdict"],
+            ["path", "loop", "ratio", "RMSE ratio [95% CI]", "verdict"],
         )
     )
-    by_path: dict[str, list[str]] = {}
-    for r in ratios:
-        by_path.setdefault(r["path"], []).append(
-            f"{r['denominator']} against {r['numerator']}: {verdict(r)}"
-        )
-    parts.append(
-        "<p>Per path:</p><ul>"
-        + "".join(
-            f"<li>{html.escape(p)}: {html.escape('; '.join(v))}.</li>" for p, v in by_path.items()
-        )
-        + "</ul>"
-    )
-    return "\n".join(parts)
+    return "\n".join([*lead, *parts])
