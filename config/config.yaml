@@ -27,7 +27,7 @@ measurement:
 
 trackers:  # shared by every tracker unless a variant overrides it; SI units (rad, s)
   meas_std: 2.0e-4  # measurement noise std the trackers assume, rad: the sensor's own (measurement.meas_std_mrad), a tracker that knows its sensor
-  process_noise: 1.0e-4  # PSD q of the jerk noise n(t), rad^2/s^5, for every third-order tracker (rls_pf, kalman, rls_kf, singer, the imm's kalman mode; cv and cs have their own noise below): the acceleration of a white-jerk model wanders by sqrt(q t), 10 mrad/s^2 in 1 s, the order of the path's largest angular acceleration (17 mrad/s^2 when the last segment starts)
+  process_noise: 1.0e-4  # PSD q of the jerk noise n(t), rad^2/s^5, for every third-order tracker (rls_pf, kalman, rls_kf, singer, the imm's kalman mode, and the model ghk's gate assumes; cv and cs have their own noise below): the acceleration of a white-jerk model wanders by sqrt(q t), 10 mrad/s^2 in 1 s, the order of the path's largest angular acceleration (17 mrad/s^2 when the last segment starts)
   process_noise_model: held  # n(t) held over each step, entering like b (rank one, as the paper's eq. 3 discretises); exact = the full-rank white-noise integral (Kalman filters only)
   prior_std: [2.0e-4, 0.05, 0.01]  # initial state std about (first measurement, 0, 0): angle as the sensor, rate 50 mrad/s and acceleration 10 mrad/s^2 (2.5x and 0.6x the path's largest), the hand-over from acquisition
   n_particles: 1000  # particles of the PF: the usual order for a 3-state bootstrap filter; the count sweep shows what fewer or more do

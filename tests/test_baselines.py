@@ -24,6 +24,7 @@ H = 0.02
 BASELINES = ("cv", "singer", "cs", "imm", "ghk")
 PRIOR = np.asarray(trackers.DEFAULTS["prior_std"])
 R = trackers.DEFAULTS["meas_std"] ** 2
+UNGATED = {"innovation_gate": None, "reacquire_after": None}
 
 
 def angles(runs: int = 3, T: int = 600, seed: int = 4) -> np.ndarray:
@@ -89,6 +90,8 @@ def test_singer_equals_filterpy_kalman_with_van_loan():
 def test_numpy_engine_equals_filterpy_engine(method):
     z = angles()
     z[0, 50:60] = np.nan
+    z[1, 200] = 1e200  # gated
+    z[2, 300:] += 0.05  # gated five times, then re-initialised
     a = trackers.track(z, H, method)
     b = trackers.track(z, H, method, engine="filterpy")
     np.testing.assert_allclose(a.predicted, b.predicted, rtol=0, atol=1e-12)
@@ -140,7 +143,9 @@ def test_cs_equals_textbook_loop():
     z[2, 200:230] = np.nan
     # |a_bar| passes a_max (the textbook's variance grows again) but not the 2 a_max cap.
     tau, a_max = 4.0, 0.06
-    res = trackers.track(z, H, "cs", tau=tau, a_max=a_max, process_noise_model="exact")
+    # The textbook has no innovation gate; and near |a_bar| = a_max the model's variance
+    # vanishes, so the gate would fire here (the filter over-confident): off, as the reference.
+    res = trackers.track(z, H, "cs", tau=tau, a_max=a_max, process_noise_model="exact", **UNGATED)
     refs = [cs_textbook(zi, H, tau, a_max) for zi in z]
     # Singer's closed-form Q cancels like eps / (alpha T)^5 in q11 at alpha T = 0.005: the
     # textbook's own formula is the less accurate side here (about 1e-7 relative in q11).
@@ -333,10 +338,11 @@ def test_options_in_other_units_are_refused():
     z = angles(runs=1, T=20)
     with pytest.raises(TypeError, match="process_noise"):
         trackers.track(z, H, "cv", process_noise=1e-4)
-    with pytest.raises(TypeError, match="meas_std"):
-        trackers.track(z, H, "ghk", meas_std=1e-4)
     with pytest.raises(ValueError, match="meas_std"):
         trackers.track(z, H, "imm", modes=[{"method": "cv", "meas_std": 1.0}, {"method": "kalman"}])
+    with pytest.raises(ValueError, match="innovation_gate"):
+        trackers.track(z, H, "imm", modes=[{"method": "cv", "innovation_gate": 3.0},
+                                           {"method": "kalman"}])
     with pytest.raises(TypeError, match="a_max"):
         trackers.track(z, H, "imm", modes=[{"method": "cv", "a_max": 1.0}, {"method": "kalman"}])
 
@@ -461,3 +467,51 @@ def test_paper_row_search_ranks_the_row_that_matches_the_paper_first():
     assert [r["variant"] for r in ranked] == ["paper_like", "twice"]
     assert ranked[0]["distance"] == "0.00"
     assert float(ranked[1]["distance"]) == pytest.approx(np.log(2), abs=0.01)
+
+
+# ---- the innovation gate and re-initiation, every tracker's (base.InnovationGate) ----
+
+
+@pytest.mark.parametrize("outlier", [0.05, 1e200], ids=["250-sigma", "1e200"])
+@pytest.mark.parametrize("method", BASELINES)
+def test_a_gross_outlier_is_gated_like_a_missing_sample(method, outlier):
+    """A gross outlier does not enter the state: the run coasts through it exactly as through a
+    missing sample (and without the gate, it does enter)."""
+    z = angles()
+    bad, gap = z.copy(), z.copy()
+    bad[:, 300] += outlier
+    gap[:, 300] = np.nan
+    res = trackers.track(bad, H, method)
+    np.testing.assert_array_equal(res.predicted, trackers.track(gap, H, method).predicted)
+    assert np.all(np.isfinite(res.filtered)) and res.info["reinits"].sum() == 0
+    ungated = trackers.track(bad, H, method, **UNGATED).predicted
+    if method != "imm" or outlier < 1e100:  # the imm's likelihood underflows: a missing sample
+        assert not np.allclose(ungated[:, 301:], res.predicted[:, 301:], rtol=0, atol=1e-3)
+
+
+@pytest.mark.parametrize("method", BASELINES)
+def test_five_gated_frames_in_a_row_reinitialise_on_the_measurements(method):
+    """A target that jumps by 250 sigma and stays: five gated frames coast, the fifth
+    re-initialises by two-point initiation on the measurements (angle z, rate from the last
+    two), and the filter tracks the new level; with reacquire_after null it stays lost."""
+    z = angles()
+    k0, every = 300, trackers.DEFAULTS["reacquire_after"]
+    z[:, k0:] += 0.05
+    res = trackers.track(z, H, method)
+    coast = z.copy()
+    coast[:, k0:] = np.nan
+    ref = trackers.track(coast, H, method)
+    k = k0 + every - 1  # the frame of the re-initiation
+    np.testing.assert_array_equal(res.predicted[:, : k + 1], ref.predicted[:, : k + 1])
+    np.testing.assert_array_equal(res.info["reinits"], 1)
+    expected = np.stack([z[:, k], (z[:, k] - z[:, k - 1]) / H, np.zeros(3)], axis=-1)
+    np.testing.assert_allclose(res.filtered[:, k], expected, rtol=1e-12, atol=1e-12)
+    t = np.arange(z.shape[1]) * H
+    truth = 0.3 + 0.05 * np.sin(0.6 * t) + 0.02 * np.sin(1.7 * t + 1.0)
+    truth = truth + 0.01 * np.clip(t - 0.7 * t[-1], 0, None) ** 2 + 0.05 * (t >= k0 * H)
+    err = np.abs(res.predicted[:, k + 50 :] - truth[k + 50 :])
+    assert err.max() < 3e-3  # back within the 3 mrad field of view a second after the jump
+    # Without re-initiation the filter goes on coasting where it was gated (until, for a filter
+    # whose predictive variance grows fast enough while coasting, the gate takes the new level).
+    lost = trackers.track(z, H, method, reacquire_after=None)
+    assert np.all(np.abs(lost.predicted[:, k + 10] - truth[k + 10]) > 1e-2)

@@ -169,17 +169,8 @@ def test_an_option_the_tracker_does_not_declare_is_refused(call):
 
 
 #: Shared options a tracker does not take: cv and cs have their own noise in place of the
-#: jerk PSD, a fixed-gain ghk has no noise, sensor or prior covariance at all.
-# The linear engine of the classical baselines has no innovation gate yet: it refuses those
-# options rather than ignoring them. The oracle filters nothing.
-GATE = {"innovation_gate", "reacquire_after"}
-NOT_TAKEN = {
-    "cv": {"process_noise"} | GATE,
-    "cs": {"process_noise"} | GATE,
-    "singer": GATE,
-    "imm": GATE,
-    "ghk": {o.name for o in trackers.SHARED},
-}
+#: jerk PSD. The oracle filters nothing.
+NOT_TAKEN = {"cv": {"process_noise"}, "cs": {"process_noise"}}
 
 
 def test_every_tracker_takes_the_shared_options():

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from .base import Option
-from .linear import BaselineEntry, Model, factory
+from .linear import GATE, BaselineEntry, Model, factory
 
 #: The constant-velocity model's own noise: the shared ``process_noise`` is a jerk PSD.
 CV_PROCESS_NOISE = Option(
@@ -66,6 +66,6 @@ ENTRIES = (
         ("numpy", "filterpy"),
         (CV_PROCESS_NOISE,),
         "constant-velocity Kalman filter (white acceleration)",
-        shared=("meas_std", "process_noise_model", "prior_std"),
+        shared=("meas_std", "process_noise_model", "prior_std", *GATE),
     ),
 )

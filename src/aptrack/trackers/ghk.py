@@ -9,7 +9,22 @@ with fixed gains [g, h, k] in filterpy's convention (``filterpy.gh.GHKFilter``; 
 
 the predicted angle being filterpy's ``x_prediction``. A missing measurement leaves the
 prediction in place (y = 0). The hand-over sets (z0, 0, 0), the mean of the shared prior; a
-fixed-gain filter has no covariance, so it takes none of the shared options.
+fixed-gain filter carries no covariance, so it takes no prior covariance.
+
+The innovation gate and re-initiation are every tracker's (:class:`~.base.InnovationGate`): a
+measurement with |y| > ``innovation_gate`` sqrt(s) is not used, and ``reacquire_after`` in a row
+restart the filter at the two-point initiation's mean. For s a fixed-gain filter needs a model
+of what it tracks: the constant-acceleration model its prediction is, with the shared jerk PSD
+``process_noise`` and the sensor's ``meas_std`` (the ``kalman`` filter's model). Under it the
+covariance of the error x - x_p follows the Kalman filter's equations with the gain held fixed,
+K = [g, h/dt, 2 k/dt^2]^T (the Joseph form is valid for any gain):
+
+    P = F P F^T + Q                                   (prediction)
+    s = P[0, 0] + R,   P = (I - K H) P (I - K H)^T + K R K^T   (a measurement used),
+
+from the shared prior at the hand-over and the initiation's covariance at a re-initiation; in
+a gap or a gated frame P grows by the prediction alone, so the gate widens as the coast goes
+on. The gains do not depend on P: the estimate is filterpy's ``GHKFilter``'s whatever P is.
 
 The gains: ``ghk_gains`` [g, h, k] if given; by default (``null``) the critically damped
 (fading-memory) filter of one parameter theta (filterpy's ``critical_damping_parameters(theta,
@@ -24,7 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .base import Filter, Option, _nullable
+from .base import Filter, InnovationGate, Option, _nullable, prior, transition
 from .linear import BaselineEntry
 
 GHK_GAINS = Option(
@@ -63,13 +78,29 @@ class GHKFilter(Filter):
 
     def __init__(self, h: float, runs: int, opts: dict[str, Any]):
         super().__init__(h, runs)
+        self.opts = opts
         self.g, self.hg, self.k = gains(opts)
         self.m = np.full((runs, 3), np.nan)
+        self.gate = InnovationGate(runs, opts["innovation_gate"], opts["reacquire_after"])
+        self.K = np.array([self.g, self.hg / h, 2.0 * self.k / h**2])
+        self.F, _, _, self.Q = transition(
+            0.0, 0.0, h, float(opts["process_noise"]), opts["process_noise_model"]
+        )
+        self.R = float(opts["meas_std"]) ** 2
+        # (I - K H) and K R K^T of the fixed-gain covariance update.
+        self.IKH = np.eye(3) - np.outer(self.K, [1.0, 0.0, 0.0])
+        self.KRK = self.R * np.outer(self.K, self.K)
+        #: The covariance of each run's prediction error under the CA model (module docstring).
+        self.P = np.full((runs, 3, 3), np.nan)
+        # Without a gate nothing reads P: the filter keeps a fixed-gain filter's cost.
+        self._covariance = opts["innovation_gate"] is not None
 
     def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
         m0 = np.zeros((self.runs, 3))
         m0[:, 0] = z
         self.m = np.where(new[:, None], m0, self.m)
+        _, P0 = prior(z, self.opts["prior_std"])
+        self.P = np.where(new[:, None, None], P0, self.P)
         self.prediction = np.where(new, z, self.prediction)
 
     def _predict(self) -> None:
@@ -77,15 +108,29 @@ class GHKFilter(Filter):
         x, dx, ddx = self.m[:, 0], self.m[:, 1], self.m[:, 2]
         # NaN rows (runs not handed over) stay NaN.
         self.m = np.stack([x + dx * dt + 0.5 * ddx * dt**2, dx + ddx * dt, ddx], axis=-1)
+        if self._covariance:
+            self.P = _sandwich(self.F, self.P) + self.Q
         self.prediction = self.m[:, 0].copy()
 
     def _update(self, z: NDArray[np.float64]) -> None:
-        seen = np.isfinite(z) & self.live
-        if not seen.any():
-            return
-        dt = self.h
-        y = np.where(seen, z - self.m[:, 0], 0.0)
-        self.m = self.m + y[:, None] * np.array([self.g, self.hg / dt, 2.0 * self.k / dt**2])
+        seen, reinit = self.gate.check(z, self.m[:, 0], self.P[:, 0, 0] + self.R, self.live)
+        if seen.any():
+            y = np.where(seen, z - self.m[:, 0], 0.0)
+            self.m = self.m + y[:, None] * self.K
+            if self._covariance:
+                P = _sandwich(self.IKH, self.P) + self.KRK
+                self.P = P if seen.all() else np.where(seen[:, None, None], P, self.P)
+        if reinit.any():
+            m0, P0 = self.gate.initiation(
+                z, float(self.opts["meas_std"]), self.h, self.opts["prior_std"][2]
+            )
+            self.m = np.where(reinit[:, None], m0, self.m)
+            self.P = np.where(reinit[:, None, None], P0, self.P)
+        self.gate.seen(z)
+
+    def info(self) -> dict[str, Any]:
+        """Diagnostics per run: re-initialisations by the innovation gate."""
+        return {"reinits": self.gate.reinits.copy()}
 
     def _mean(self) -> NDArray[np.float64]:
         return self.m.copy()
@@ -95,6 +140,16 @@ class GHKFilter(Filter):
             raise ValueError(f"dt must be >= 0, got {dt!r}")
         x, dx, ddx = self.m[:, 0], self.m[:, 1], self.m[:, 2]
         return np.stack([x + dx * dt + 0.5 * ddx * dt**2, dx + ddx * dt, ddx], axis=-1)
+
+
+def _sandwich(A: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """A P A^T for every run's P (S, 3, 3).
+
+    Elementwise sums, so that a run's numbers do not depend on its batch (as
+    :func:`~.linear.predict_moments`).
+    """
+    AP = (A[:, :, None] * P[:, None, :, :]).sum(axis=-2)
+    return (AP[:, :, None, :] * A[None, :, :]).sum(axis=-1)
 
 
 def _ghk(h: float, seeds: list, opts: dict[str, Any], engine: str) -> GHKFilter:
@@ -108,6 +163,5 @@ ENTRIES = (
         ("numpy",),
         (GHK_GAINS, GHK_THETA),
         "alpha-beta-gamma (g-h-k) fixed-gain tracker",
-        shared=(),
     ),
 )

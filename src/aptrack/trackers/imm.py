@@ -21,11 +21,17 @@ weights the modes by the previous mu, not cbar (the predictive mean above uses c
 leaves mu at cbar). The likelihoods are combined in logs (filterpy floors each at the smallest
 float instead), which differs only where every mode's likelihood underflows.
 
+The innovation gate and re-initiation are every tracker's (:class:`~.base.InnovationGate`), on
+the mixture's predictive distribution of z: mean the predicted angle above, variance
+sum_j cbar_j (s_j + (m_j[0] - predicted angle)^2), s_j = P_j[0, 0] + R. A gated measurement is
+a missing one (mu = cbar); a re-initiation restarts every mode from the two-point initiation
+and the mode probabilities from ``mode_prior``.
+
 The hand-over: every mode starts from the shared prior; the first frame's update starts from
 ``mode_prior`` as cbar. A mode's options are the imm's (the config's flat ``trackers`` section:
 ``process_noise`` is the jerk PSD of a ``kalman`` or ``singer`` mode, ``cv_process_noise`` the
-acceleration PSD of a ``cv`` mode), overridden by the mode's own spec; the sensor and the prior
-are the imm's for every mode.
+acceleration PSD of a ``cv`` mode), overridden by the mode's own spec; the sensor, the prior
+and the gate are the imm's for every mode.
 """
 
 from __future__ import annotations
@@ -36,15 +42,24 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import cv, kalman, singer
-from .base import Entry, Filter, Option, linear_extrapolate, prior, resolve_options, transition
-from .linear import BaselineEntry, Model, predict_moments, update_moments
+from .base import (
+    Entry,
+    Filter,
+    InnovationGate,
+    Option,
+    linear_extrapolate,
+    prior,
+    resolve_options,
+    transition,
+)
+from .linear import GATE, BaselineEntry, Model, predict_moments, update_moments
 
 #: The methods an imm mode may be, and their entries.
 FAMILY: dict[str, Entry] = {
     e.name: e for e in (*cv.ENTRIES, *kalman.ENTRIES[:1], *singer.ENTRIES)
 }
-#: Set by the imm for all modes: one sensor, one hand-over.
-COMMON = ("meas_std", "prior_std")
+#: Set by the imm for all modes: one sensor, one hand-over, one innovation gate.
+COMMON = ("meas_std", "prior_std", *GATE)
 
 MODES = Option(
     "modes",
@@ -150,6 +165,7 @@ class IMMFilter(Filter):
         self.cbar = np.full((S, M), np.nan)
         #: The mode weights of the current mean: cbar after a prediction, mu after an update.
         self.weights = np.full((S, M), np.nan)
+        self.gate = InnovationGate(runs, opts["innovation_gate"], opts["reacquire_after"])
 
     @property
     def mode_probabilities(self) -> NDArray[np.float64]:
@@ -201,7 +217,7 @@ class IMMFilter(Filter):
         self.prediction = (self.cbar * self.m[:, :, 0]).sum(axis=1)
 
     def _update(self, z: NDArray[np.float64]) -> None:
-        seen = np.isfinite(z) & self.live
+        seen, reinit = self.gate.check(z, self.prediction, self._predictive_variance(), self.live)
         # No measurement: the modes coast and mu stays at cbar.
         mu = self.cbar.copy()
         if seen.any():
@@ -223,7 +239,25 @@ class IMMFilter(Filter):
                 self.P = np.where(seen[:, None, None, None], P, self.P)
                 mu = np.where(seen[:, None], post, mu)
         self.mu = mu if self.live.all() else np.where(self.live[:, None], mu, self.mu)
+        if reinit.any():
+            # Every mode restarts from the two-point initiation, the modes from mode_prior.
+            m0, P0 = self.gate.initiation(
+                z, float(self.opts["meas_std"]), self.h, self.opts["prior_std"][2]
+            )
+            self.m = np.where(reinit[:, None, None], m0[:, None], self.m)
+            self.P = np.where(reinit[:, None, None, None], P0[:, None], self.P)
+            self.mu = np.where(reinit[:, None], self.mu0, self.mu)
+        self.gate.seen(z)
         self.weights = self.mu
+
+    def _predictive_variance(self) -> NDArray[np.float64]:
+        """Var(z) under the mixture: sum_j cbar_j (s_j + (m_j[0] - predicted angle)^2)."""
+        d = self.m[:, :, 0] - self.prediction[:, None]
+        return (self.cbar * (self.P[:, :, 0, 0] + self.R + d * d)).sum(axis=1)
+
+    def info(self) -> dict[str, Any]:
+        """Diagnostics per run: re-initialisations by the innovation gate."""
+        return {"reinits": self.gate.reinits.copy()}
 
     def _mean(self) -> NDArray[np.float64]:
         return (self.weights[:, :, None] * self.m).sum(axis=1)

@@ -18,6 +18,11 @@ Engines: ``numpy`` (all runs at once, the default) and ``filterpy`` (filterpy's
 ``KalmanFilter``, one run at a time, with ``predict(u, B, F, Q)`` and ``update(z)``: the
 reference the batched filter is tested against).
 
+The innovation gate and re-initiation are every tracker's (:class:`~.base.InnovationGate`, as
+the ``kalman`` filter applies them): a measurement with |y| > ``innovation_gate`` sqrt(s) is not
+used (the run coasts, as for a missing one), and ``reacquire_after`` such measurements in a row
+re-initialise the run by two-point initiation, restricted to the model's n states.
+
 :class:`BaselineEntry` is a registry entry that takes only some of the shared options: a
 model without the jerk noise of eq. (2) does not take ``process_noise`` (whose unit is the jerk
 PSD, rad^2/s^5), so the config's flat value never reaches a filter it would mean something else
@@ -33,10 +38,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .base import SHARED, Entry, Filter, Option, prior
+from .base import SHARED, Entry, Filter, InnovationGate, Option, prior
 
 #: u(m), Q(m) of a state-dependent model: (S, n) means to (S, n) inputs and (S, n, n) covariances.
 Drive = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
+
+
+#: The shared options of the innovation gate and its re-initiation, which every tracker takes.
+GATE = ("innovation_gate", "reacquire_after")
 
 
 @dataclass(frozen=True)
@@ -47,9 +56,9 @@ class BaselineEntry(Entry):
     tracker takes; the others are neither selected from the config's flat section nor accepted.
     """
 
-    # The innovation gate and re-initiation (base.InnovationGate) are not implemented in the
-    # linear engine yet: those shared options are refused here rather than ignored.
-    shared: tuple[str, ...] = ("meas_std", "process_noise", "process_noise_model", "prior_std")
+    shared: tuple[str, ...] = (
+        "meas_std", "process_noise", "process_noise_model", "prior_std", *GATE
+    )
 
     def all_options(self) -> dict[str, Option]:
         """The shared options it takes and its own, by name."""
@@ -167,7 +176,8 @@ class LinearFilter(Filter):
     The hand-over prior is the shared one, N((z0, 0, 0), diag(prior_std^2)), restricted to the
     model's n states (prior_std's first n entries). ``mean`` and ``extrapolate`` give (angle,
     rate, acceleration) as every tracker does: a model of fewer states (constant velocity)
-    reports the acceleration it assumes, 0.
+    reports the acceleration it assumes, 0. The innovation gate's re-initiation also takes
+    the first n states of :meth:`~.base.InnovationGate.initiation`'s (angle, rate, acceleration).
     """
 
     n_state = 3
@@ -181,6 +191,7 @@ class LinearFilter(Filter):
         n = model.n
         self.m = np.full((runs, n), np.nan)
         self.P = np.full((runs, n, n), np.nan)
+        self.gate = InnovationGate(runs, opts["innovation_gate"], opts["reacquire_after"])
         self._filters: list | None = None
         if engine == "filterpy":
             from filterpy.kalman import KalmanFilter as FilterpyKF
@@ -225,22 +236,40 @@ class LinearFilter(Filter):
         self.prediction = self.m[:, 0].copy()
 
     def _update(self, z: NDArray[np.float64]) -> None:
-        seen = np.isfinite(z) & self.live
+        seen, reinit = self.gate.check(z, self.m[:, 0], self.P[:, 0, 0] + self.R, self.live)
         if self._filters is not None:
             for s in np.flatnonzero(self.live):
                 kf = self._filters[s]
                 kf.update(np.array([[z[s]]]) if seen[s] else None)
                 self.m[s] = kf.x[:, 0]
                 self.P[s] = kf.P
-            return
-        if not seen.any():
-            return
-        m, P, _, _ = update_moments(self.m, self.P, np.where(seen, z, 0.0), self.R)
-        if seen.all():
-            self.m, self.P = m, P
-        else:
-            self.m = np.where(seen[:, None], m, self.m)
-            self.P = np.where(seen[:, None, None], P, self.P)
+        elif seen.any():
+            m, P, _, _ = update_moments(self.m, self.P, np.where(seen, z, 0.0), self.R)
+            if seen.all():
+                self.m, self.P = m, P
+            else:
+                self.m = np.where(seen[:, None], m, self.m)
+                self.P = np.where(seen[:, None, None], P, self.P)
+        if reinit.any():
+            self._reinitialise(reinit, z)
+        self.gate.seen(z)
+
+    def _reinitialise(self, runs: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
+        """The runs flagged: two-point initiation on z (the gate's), in the model's n states."""
+        n = self.model.n
+        m0, P0 = self.gate.initiation(
+            z, float(self.opts["meas_std"]), self.h, self.opts["prior_std"][2]
+        )
+        m0, P0 = m0[:, :n], P0[:, :n, :n]
+        self.m = np.where(runs[:, None], m0, self.m)
+        self.P = np.where(runs[:, None, None], P0, self.P)
+        for s in np.flatnonzero(runs) if self._filters is not None else ():
+            self._filters[s].x = m0[s].reshape(n, 1)
+            self._filters[s].P = P0[s].copy()
+
+    def info(self) -> dict[str, Any]:
+        """Diagnostics per run: re-initialisations by the innovation gate."""
+        return {"reinits": self.gate.reinits.copy()}
 
     def _full(self, m: NDArray[np.float64]) -> NDArray[np.float64]:
         # NaN stays NaN for runs not handed over; a missing state is the model's 0.

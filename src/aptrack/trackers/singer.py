@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from .base import Option, linear_extrapolate, transition
-from .linear import BaselineEntry, Model, factory
+from .linear import GATE, BaselineEntry, Model, factory
 
 TAU = Option(
     "tau",
@@ -75,8 +75,9 @@ def cs_model(h: float, tau: float, a_max: float, kind: str = "held") -> Model:
     def drive(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         a_bar = m[:, 2]
         # Capped at a_max^2 (its value at a_bar = 0), reached only beyond |a_bar| = 2 a_max,
-        # so that a gross outlier cannot overflow the variance.
-        sigma2 = CS_FACTOR * np.minimum((a_max - np.abs(a_bar)) ** 2, a_max**2)
+        # so that a gross outlier cannot overflow the variance (capped before squaring: the same
+        # numbers, and no overflow on the way).
+        sigma2 = CS_FACTOR * np.minimum(np.abs(a_max - np.abs(a_bar)), a_max) ** 2
         u = g[None, :] * (a_bar / tau)[:, None]
         return u, (2.0 * sigma2 / tau)[:, None, None] * Q_unit
 
@@ -112,6 +113,6 @@ ENTRIES = (
         ("numpy", "filterpy"),
         (TAU, A_MAX),
         "current statistical model: Singer's F, mean acceleration and noise adapted",
-        shared=("meas_std", "process_noise_model", "prior_std"),
+        shared=("meas_std", "process_noise_model", "prior_std", *GATE),
     ),
 )
