@@ -295,7 +295,8 @@ rule closed:
 
 rule closed_metrics:
     input:
-        code("evaluate.py", "experiment.py", "metrics.py", "report.py"),
+        code("evaluate.py", "experiment.py", "metrics.py", "report.py", "metric_choices.py",
+             "scenario.py"),
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         measurements="data/measurements.npz",
         tracks=expand("data/closed/tracks/{variant}.npz", variant=LOOP_VARIANTS),
@@ -304,6 +305,7 @@ rule closed_metrics:
         ratios="data/closed/ratios.csv",
         tab1="data/closed/tab1.csv",
         fig4="data/closed/fig4.npz",
+        choices="data/closed/metric_choices.csv",
     params:
         cfg=sections("seed", "scenario", "metrics"),
     log:
@@ -316,7 +318,7 @@ rule closed_metrics:
         "python -m aptrack closed-metrics --measurements {input.measurements:q}"
         " --tracks {input.tracks:q} --indicators {output.indicators:q}"
         " --ratios {output.ratios:q} --tab1 {output.tab1:q} --fig4-data {output.fig4:q}"
-        " > {log:q} 2>&1"
+        " --choices {output.choices:q} > {log:q} 2>&1"
 
 
 LOOP_SWEEP_POINTS = [
@@ -682,6 +684,58 @@ rule baseline_ratios:
         "python -m aptrack baseline-ratios --runs {input.runs:q} --out {output:q} > {log:q} 2>&1"
 
 
+# The baselines' parameter sweep (config section `baselines`, optional): every point tracked
+# open loop on Tab. 1's first runs in one job (a point at a variant's configured setting is read
+# from Tab. 1's per-run indicators), and its figure drawn by another.
+BASELINES = CFG.get("baselines")
+BASELINE_SWEEP = (
+    ["data/baselines/sweep.csv", "figures/baseline_sweep.png"] if BASELINES else []
+)
+
+
+rule baseline_sweep:
+    input:
+        code("baselines.py", kernel=kernel(*(s["variant"] for s in BASELINES["sweeps"].values()))
+             if BASELINES else False),
+        measurements="data/measurements.npz",
+        runs="data/indicators_runs.npz",
+    output:
+        "data/baselines/sweep.csv",
+    params:
+        cfg=sections("seed", "scenario", "trackers", "variants", "metrics", "baselines"),
+    log:
+        "logs/baseline_sweep.log",
+    benchmark:
+        "logs/benchmarks/baseline_sweep.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack baseline-sweep --measurements {input.measurements:q}"
+        " --runs {input.runs:q} --out {output:q} > {log:q} 2>&1"
+
+
+rule baseline_sweep_figure:
+    input:
+        code("plots_baselines.py", "plots.py"),
+        sweep="data/baselines/sweep.csv",
+    output:
+        png=report(
+            "figures/baseline_sweep.png", caption="captions/baseline_sweep.rst", category="Figures"
+        ),
+        svg="figures/baseline_sweep.svg",
+    params:
+        cfg=sections("metrics", "figures"),
+    log:
+        "logs/baseline_sweep_figure.log",
+    benchmark:
+        "logs/benchmarks/baseline_sweep_figure.tsv"
+    conda:
+        ENV
+    shell:
+        "python -m aptrack baseline-sweep-figure --sweep {input.sweep:q} --out {output.png:q}"
+        " > {log:q} 2>&1"
+
+
 # The report's forest plots, one job each, drawn from ratio files that exist anyway: no tracking.
 FORESTS = {
     "comparison": {"open": "data/main/ratios.csv", "closed": "data/closed/ratios.csv"},
@@ -757,6 +811,7 @@ rule report:
         tab1="data/tab1.csv",
         closed_indicators="data/closed/indicators.csv",
         closed_ratios="data/closed/ratios.csv",
+        closed_choices="data/closed/metric_choices.csv",
         closed_fig4="figures/fig4_closed.png",
         airborne=lambda w: (
             [*AIRBORNE_FILES["indicators"], *AIRBORNE_FILES["ratios"],
@@ -766,6 +821,7 @@ rule report:
         ),
         forests=expand("figures/forest_{kind}.png", kind=FORESTS),
         baseline_ratios="data/baselines/ratios.csv",
+        baseline_sweep=lambda w: BASELINE_SWEEP,
         indicators="data/indicators.csv",
         ratios="data/ratios.csv",
         runs="data/indicators_runs.npz",

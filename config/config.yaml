@@ -76,6 +76,15 @@ tuning:  # the tuned-fair baselines: one stated, tracker-blind rule, applied on 
     ghk_tuned: {ghk_theta: [0.8, 0.85, 0.88, 0.91, 0.93, 0.95, 0.97]}  # critical-damping theta: memories from about 5 to 33 frames
     imm_tuned: {cv_process_noise: [1.0e-10, 1.0e-8, 1.0e-6, 1.0e-4], process_noise: [1.0e-8, 1.0e-6, 1.0e-4]}  # the two modes' noise, a decade apart: a quiet cv mode (rad^2/s^3) and a maneuvering kalman mode (rad^2/s^5)
 
+baselines:  # the baselines' parameter sweep (aptrack.baselines.sweep, one job): Tab. 1's indicators of each baseline, open loop, at each value of its free parameters; a point at the variant's configured setting is read from Tab. 1's own per-run indicators (the same numbers), not rerun
+  runs: 30  # the first 30 of Tab. 1's runs, the same at every point (paired), as the sensitivity sweeps: a t interval near its normal limit; config/large.yaml sweeps on Tab. 1's runs
+  sweeps:  # name: a variant and the values of some of its options (every combination is a point; its other options as configured). The default moves each baseline's main free parameter alone, through its configured value (the time budget); config/large.yaml adds the other parameters, the imm and the tuning rule's two-parameter grids
+    kalman_q: {variant: kalman, grid: {process_noise: [1.0e-8, 1.0e-6, 1.0e-4, 1.0e-2]}}  # the paper's baseline's jerk PSD (rad^2/s^5), two decades apart across the tuning grid's span, through the configured 1e-4
+    cv_q: {variant: cv, grid: {cv_process_noise: [1.0e-9, 1.0e-7, 1.0e-5, 1.0e-3]}}  # the constant-velocity filter's acceleration PSD (rad^2/s^3), two decades apart across its tuning grid, through the configured 1e-5: the candidate for the paper's Kalman row
+    singer_tau: {variant: singer, grid: {tau: [1.0, 10.0, 100.0]}}  # Singer's time constant (s) at the configured q: a turn's onset, the configured 10 s, beyond the whole path (the constant-acceleration limit)
+    cs_a_max: {variant: cs, grid: {a_max: [0.005, 0.05, 0.5]}}  # the current statistical model's acceleration bound (rad/s^2) at the configured tau: a decade either side of the configured 0.05, from a third of the path's largest acceleration to thirty times it
+    ghk_theta: {variant: ghk, grid: {ghk_theta: [0.8, 0.91, 0.97]}}  # the fixed-gain tracker's critical-damping theta: the ends of its tuning grid (memories of 5 and 33 frames) and the configured 0.91
+
 monte_carlo:
   runs: 100  # independent measurement-noise realisations per tracker, every tracker on the same ones (paired): a 95% CI of about +-0.2 standard deviations
 
@@ -162,7 +171,8 @@ airborne:  # the terminal on the moving base: the closed loop's trackers with th
 metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
   fov_mrad: 3.0  # the fine-tracking field of view, mrad: the paper's 3 mrad, taken as the error radius (lock while |error| <= fov), since the paper compares error margins with it directly
   hold_s: 1.0  # settled lock = the error stays in the band for this long; the response time is the start of the first settled lock: a second is long against the 20 ms frame and short against the paper's 3.6 s response
-  settle_band: 1.0  # the settling band as a fraction of the FOV: settled means in lock
+  settle_band: 1.0  # the settling band as a fraction of the FOV: settled means in lock and staying there for hold_s, so the response time is the time to a lock that holds, the one threshold the paper names (its 3 mrad); a narrower band would add a second, unstated threshold
+  settle_bands: [0.5, 0.6667]  # further bands the closed loop's Tab. 1 is re-scored at, from the same tracks (aptrack.metric_choices): 2/3 FOV is the paper's 2 mrad (its errors are "generally less than 2 mrad"), 1/2 a stricter one; they show how far the response time, and the window the margin and RMSE are taken over, depend on the band
   rmse_from: lock  # RMSE (and error margin) over the tracking window, from the first settled lock on: the paper's 2.8 mrad margin is below the FOV though it lost lock for 1.5 s at the start
   tab1_axis: radial  # the error Tab. 1 reports: the radial (angular) separation, what decides lock in a circular FOV; per-axis values are in data/indicators.csv
   ci_level: 0.95  # confidence level of every interval

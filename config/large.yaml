@@ -9,6 +9,21 @@ tuning:
     singer_tuned: {process_noise: [1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2], tau: [1.0, 3.0, 10.0, 30.0, 100.0]}  # jerk PSD (rad^2/s^5) and time constant (s)
     cs_tuned: {tau: [1.0, 3.0, 10.0, 30.0, 100.0], a_max: [0.002, 0.005, 0.01, 0.02, 0.05, 0.1]}  # time constant (s) and acceleration bound (rad/s^2)
     imm_tuned: {cv_process_noise: [1.0e-10, 1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4], process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3]}  # both modes' noise
+baselines:  # the baselines' dense sweep: every free parameter of every baseline, the imm's too, and the tuning rule's two-parameter grids (each key adds to or replaces the default's)
+  runs: 2000  # Tab. 1's runs (monte_carlo.runs above): the default's 30 are the time budget's
+  sweeps:  # as in config/config.yaml; a sweep of two options draws one line per value of the second
+    kalman_q: {variant: kalman, grid: {process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1]}}  # every decade of the tuning grid
+    cv_q: {variant: cv, grid: {cv_process_noise: [1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2]}}  # every decade of the tuning grid
+    singer_tau: {variant: singer, grid: {tau: [1.0, 3.0, 10.0, 30.0, 100.0]}}  # half-decades
+    singer_q: {variant: singer, grid: {process_noise: [1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2]}}  # Singer's jerk PSD at the configured tau
+    singer_grid: {variant: singer, grid: {process_noise: [1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2], tau: [1.0, 3.0, 10.0, 30.0, 100.0]}}  # the tuning rule's two-parameter grid
+    cs_a_max: {variant: cs, grid: {a_max: [0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5]}}  # the bound's decades, densely
+    cs_tau: {variant: cs, grid: {tau: [1.0, 3.0, 10.0, 30.0, 100.0]}}  # the time constant at the configured a_max
+    cs_grid: {variant: cs, grid: {a_max: [0.002, 0.005, 0.01, 0.02, 0.05, 0.1], tau: [1.0, 3.0, 10.0, 30.0, 100.0]}}  # the tuning rule's two-parameter grid
+    ghk_theta: {variant: ghk, grid: {ghk_theta: [0.8, 0.85, 0.88, 0.91, 0.93, 0.95, 0.97]}}  # the tuning grid's every theta
+    imm_cv_q: {variant: imm, grid: {cv_process_noise: [1.0e-10, 1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4]}}  # the quiet mode's noise (the imm costs about four linear filters a point: here, not in the default)
+    imm_q: {variant: imm, grid: {process_noise: [1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3]}}  # the maneuvering mode's noise
+    imm_grid: {variant: imm, grid: {cv_process_noise: [1.0e-10, 1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6, 1.0e-5, 1.0e-4], process_noise: [1.0e-8, 1.0e-6, 1.0e-4]}}  # both modes' noise together
 sweeps:
   runs: 500  # runs per sweep point and fault scenario
   points:  # dense sweeps: each replaces the default's list of that name

@@ -217,6 +217,28 @@ properties:
             type: array
             minItems: 1
             items: {type: number}
+  baselines:
+    description: the baselines' parameter sweep (aptrack.baselines); optional
+    type: object
+    additionalProperties: false
+    required: [runs, sweeps]
+    properties:
+      runs: {type: integer, minimum: 2, maximum: 100000}
+      sweeps:
+        type: object
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [variant, grid]
+          properties:
+            variant: {type: string}
+            grid:
+              type: object
+              minProperties: 1
+              additionalProperties:
+                type: array
+                minItems: 1
+                items: {type: number}
   monte_carlo:
     type: object
     additionalProperties: false
@@ -379,6 +401,9 @@ properties:
       fov_mrad: {$ref: "#/$defs/positive"}
       hold_s: {type: number, minimum: 0}
       settle_band: {type: number, exclusiveMinimum: 0, maximum: 1}
+      settle_bands:
+        type: array
+        items: {type: number, exclusiveMinimum: 0, maximum: 1}
       rmse_from: {enum: [lock, start]}
       tab1_axis: {enum: [azimuth, elevation, radial]}
       ci_level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}

@@ -57,6 +57,9 @@ def tiny_config(base: dict) -> dict:
         "forgetting": [{"trackers.forgetting": 0.95}],
     }
     cfg["loop"]["sweeps"] = {"bandwidth": [{"loop.bandwidth_hz": 2.0}]}
+    # The baselines' sweep: one line of two points, one of them read from Tab. 1.
+    cv_q = {"variant": "cv", "grid": {"cv_process_noise": [1e-7, 1e-5]}}
+    cfg["baselines"] = {"runs": 2, "sweeps": {"cv_q": cv_q}}
     # The closed loop on the paper's pair, the previous release's PF and the oracle only: every
     # other variant runs the same code path.
     cfg["loop"]["variants"] = ["rls_pf", "kalman", "rls_pf_plain", "oracle"]

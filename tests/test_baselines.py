@@ -515,3 +515,139 @@ def test_five_gated_frames_in_a_row_reinitialise_on_the_measurements(method):
     # whose predictive variance grows fast enough while coasting, the gate takes the new level).
     lost = trackers.track(z, H, method, reacquire_after=None)
     assert np.all(np.abs(lost.predicted[:, k + 10] - truth[k + 10]) > 1e-2)
+
+
+# ---- the baselines' parameter sweep (the baselines section, open loop) ----
+
+
+def tab1_data(cfg):
+    from aptrack import measure, scenario
+
+    return measure.measurements(scenario.build(cfg["scenario"]), cfg)
+
+
+def tab1_per_run(cfg, data, variants):
+    """Tab. 1's per-run indicators of ``variants``, as the metrics stage computes them."""
+    from aptrack import experiment
+
+    predictions = {v: experiment.run_variant(cfg, v, data["z"])[1].predicted for v in variants}
+    return experiment.evaluate(data["truth"], data["t"], predictions, cfg)[0]
+
+
+def test_sweep_takes_the_configured_point_from_tab1_and_it_is_the_rerun_one(tiny):
+    """A point at the variant's configured setting read from Tab. 1's per-run indicators equals
+    the point rerun; every other point is tracked, one row per point and indicator, and its mean
+    RMSE is the one recomputed here from a direct track."""
+    from aptrack import evaluate, experiment
+
+    cfg = {**tiny, "monte_carlo": {**tiny["monte_carlo"], "runs": 3}}
+    data = tab1_data(cfg)
+    sweeps = {"cv_q": {"variant": "cv", "grid": {"cv_process_noise": [1e-8, 1e-5]}},
+              "ghk_theta": {"variant": "ghk", "grid": {"ghk_theta": [0.8, 0.91]}}}
+    known = tab1_per_run(cfg, data, ["cv", "ghk"])
+    known["rls_pf"] = known["ghk"]  # the reference's rows are copied, whoever they are
+    read = baselines.sweep(cfg, data, sweeps=sweeps, runs=2, known=known)
+    rerun = baselines.sweep(cfg, data, sweeps=sweeps, runs=2)
+    assert len(rerun) == 4 * len(evaluate.INDICATORS)
+    assert [r["from_tab1"] for r in read if r["indicator"] == "rmse"][:4] == [0, 1, 0, 1]
+    assert [r["at_configured"] for r in rerun if r["indicator"] == "rmse"] == [0, 1, 0, 1]
+    strip = ("from_tab1",)
+    swept = [r for r in read if r["sweep"] != baselines.REFERENCE]
+    assert [{k: v for k, v in r.items() if k not in strip} for r in swept] == [
+        {k: v for k, v in r.items() if k not in strip} for r in rerun
+    ]
+    # The PF on the same (first two) runs, for reference.
+    ref = {r["indicator"]: r for r in read if r["sweep"] == baselines.REFERENCE}
+    assert ref["rmse"]["mean"] == pytest.approx(1e3 * known["ghk"]["radial"]["rmse"][:2].mean())
+    # The first point, recomputed.
+    method, params = experiment.variant_spec(cfg, "cv")
+    res = trackers.track(data["z"][:2], cfg["scenario"]["h"], method,
+                         **{**params, "cv_process_noise": 1e-8})
+    per_run, _ = experiment.evaluate(data["truth"], data["t"], {"cv": res.predicted}, cfg)
+    first = next(r for r in rerun if r["indicator"] == "rmse")
+    assert first["point"] == 0 and first["runs"] == 2
+    assert first["mean"] == pytest.approx(1e3 * per_run["cv"]["radial"]["rmse"].mean(), rel=1e-12)
+    # The paper-row search ranks the rerun points, not the ones Tab. 1 ranks on all its runs.
+    table = baselines.paper_row_table(known, cfg, read)
+    settings = {r["setting"] for r in table}
+    assert "cv_process_noise=1e-08" in settings and "cv_process_noise=1e-05" not in settings
+
+
+@pytest.mark.parametrize(
+    ("sweep", "key"),
+    [
+        ({"variant": "nope", "grid": {"tau": [1.0]}}, "baselines.sweeps.s.variant"),
+        ({"variant": "cv", "grid": {"process_noise": [1e-4]}},
+         "baselines.sweeps.s.grid.process_noise"),
+        ({"variant": "cv", "grid": {"cv_process_noise": [-1.0]}},
+         "baselines.sweeps.s.grid.cv_process_noise"),
+        ({"variant": "cs_tuned", "grid": {"tau": [1.0]}}, "baselines.sweeps.s.grid"),
+    ],
+)
+def test_a_bad_baseline_sweep_is_refused_in_one_line(default_config, sweep, key):
+    import copy
+
+    from aptrack import config
+
+    # The section's own check, which config.validate calls (the last case below goes through it).
+    cfg = copy.deepcopy(default_config)
+    cfg["baselines"]["sweeps"] = {"s": sweep}
+    with pytest.raises(config.ConfigError, match=f"^config error: {key.replace('.', '[.]')}: "):
+        baselines.check(cfg)
+
+
+def test_more_sweep_runs_than_tab1_has_are_refused_by_the_config(default_config):
+    import copy
+
+    from aptrack import config
+
+    cfg = copy.deepcopy(default_config)
+    cfg["baselines"]["runs"] = cfg["monte_carlo"]["runs"] + 1
+    with pytest.raises(config.ConfigError, match=r"^config error: baselines\.runs: "):
+        config.validate(cfg)
+
+
+def test_sweep_figure_draws_a_row_per_sweep_and_the_pf_band():
+    from aptrack import plots_baselines
+
+    def row(sweep, setting, ind, mean, conf="0"):
+        opt, _, value = setting.partition("=")
+        return {"sweep": sweep, "variant": sweep, "setting": setting, opt: value,
+                "at_configured": conf, "indicator": ind, "unit": "mrad", "mean": mean,
+                "ci_low": mean * 0.9, "ci_high": mean * 1.1}
+
+    rows = [row(s, f"q={q}", ind, q * 10) for s in ("a", "b") for q in (1e-6, 1e-4)
+            for ind in ("rmse", "error_margin", "lose_tracking")]
+    rows += [row("reference", "as configured", "rmse", 0.5, "1")]
+    fig = plots_baselines.sweep_figure(rows)
+    axes = fig.axes
+    assert len(axes) == 6
+    assert axes[0].get_xscale() == "log"
+    assert len(axes[0].patches) == 1 and len(axes[1].patches) == 0  # the PF's band: RMSE only
+
+
+# ---- the response time's open choices (aptrack.metric_choices) ----
+
+
+def test_metric_choices_rescore_the_settling_band_and_time_each_join(default_config):
+    """An error of 2.5 mrad for 2 s, then 1 mrad, with 2 mrad for 1 s after the join at 6 s:
+    in a 3 mrad FOV held 1 s, the response is 0 at a band of 1 and 2 s at a band of 1/2
+    (1.5 mrad), and the join's response is 1 s at 1/2 and 0 at 1."""
+    from aptrack import metric_choices
+
+    cfg = {**default_config, "metrics": {**default_config["metrics"], "settle_band": 0.5,
+                                         "settle_bands": [1.0], "tab1_axis": "azimuth"}}
+    t = np.arange(120) * 0.1
+    err = np.where(t < 2.0, 2.5e-3, 1e-3) + np.where((t >= 6.0) & (t < 7.0), 1e-3, 0.0)
+    truth = np.zeros((2, t.size))
+    pointing = np.zeros((3, 2, t.size))
+    pointing[:, 0] = -err
+    rows = metric_choices.rows(truth, t, {"x": pointing}, cfg, [0.0, 6.0])
+    got = {(r["kind"], r["setting"], r["indicator"]): r["mean"] for r in rows}
+    assert got[("settle_band", "0.5", "response_time")] == pytest.approx(2.0)
+    assert got[("settle_band", "1", "response_time")] == pytest.approx(0.0)
+    assert got[("segment_response", "join 1 (6 s)", "segment_response_time")] == pytest.approx(1.0)
+    assert {r["configured"] for r in rows if r["setting"] == "0.5"} == {1}
+    # The band moves the window the margin is taken over: all of the run at 1, from 2 s at 1/2.
+    assert got[("settle_band", "1", "error_margin")] == pytest.approx(2.5)
+    assert got[("settle_band", "0.5", "error_margin")] == pytest.approx(2.0)

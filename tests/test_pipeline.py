@@ -221,6 +221,7 @@ def test_figure_setting_reruns_only_figures_and_report(built, tmp_path):
         "forest",
         "trajectory_figure",
         "airborne_figure",
+        "baseline_sweep_figure",
         # The identification study draws its figure in its own (one, seconds-long) job.
         "identification",
         "report",
@@ -264,6 +265,8 @@ EVERYTHING = {
     "fig3",
     "fig4",
     "baseline_ratios",
+    "baseline_sweep",
+    "baseline_sweep_figure",
     "forest",
     "identification",
     "report",
@@ -311,7 +314,7 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     edit("plots.py")
     assert planned() == {
         "fig3", "fig4", "fig4_closed", "forest", "trajectory_figure", "airborne_figure",
-        "identification", "report",
+        "baseline_sweep_figure", "identification", "report",
     }
     settle()
     edit("particle.py")
@@ -333,6 +336,8 @@ def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
         "airborne",
         "airborne_figure",
         "baseline_ratios",
+        "baseline_sweep",
+        "baseline_sweep_figure",
         "forest",
         "airborne_handover",
         "identification",

@@ -3,8 +3,11 @@
 Three questions of a pointing engineer (the report's baselines section):
 
 1. How does each baseline's performance depend on its free parameters (q, tau, a_max, theta)?
-   :func:`sweep` runs every point of each tuned variant's grid (``tuning.grids``) on the
-   Monte Carlo runs and gives Tab. 1's four indicators at each, with CIs.
+   :func:`sweep` runs every point of each sweep of the config's ``baselines`` section (a
+   variant and the values of some of its options, every combination) open loop on the first
+   ``baselines.runs`` of Tab. 1's runs and gives Tab. 1's four indicators at each, with CIs; a
+   point at the variant's configured setting is taken from Tab. 1's own per-run indicators
+   (the same numbers: a run's track does not depend on its batch), not rerun.
 2. Which baseline and setting did the paper most likely use? :func:`paper_row_search` is a
    **hypothesis test, never a tuning**: it ranks the swept settings by their distance to the
    paper's printed Kalman row,
@@ -27,7 +30,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -54,54 +57,131 @@ def _subset(data: Mapping[str, np.ndarray], runs: int | None) -> np.ndarray:
     return z if runs is None else z[:runs]
 
 
+#: The ``sweep`` name of the rows that hold the paper's PF on the same runs, for reference
+#: (:func:`aptrack.plots_baselines.sweep_figure`'s default ``reference``).
+REFERENCE = "reference"
+
+
+def check(cfg: Mapping[str, Any]) -> None:
+    """What the schema cannot say of the ``baselines`` section (one-line ConfigError).
+
+    Each sweep's variant is defined and filters measurements; each swept option is one its
+    tracker declares, every value within the option's schema; a variant's ``tuned`` options
+    are all swept (the sweep runs no tuning); ``runs`` is at most Tab. 1's.
+    """
+    from .config import ConfigError
+
+    sec = cfg["baselines"]
+    if sec["runs"] > cfg["monte_carlo"]["runs"]:
+        raise ConfigError("baselines.runs", "more runs than monte_carlo.runs (Tab. 1's runs)")
+    for name, spec in sec["sweeps"].items():
+        where = f"baselines.sweeps.{name}"
+        variant = spec["variant"]
+        if variant not in cfg["variants"]:
+            raise ConfigError(f"{where}.variant", f"{variant!r} is not a defined variant")
+        method = cfg["variants"][variant]["method"]
+        entry = trackers.entry(method)
+        if entry.needs_truth:
+            raise ConfigError(f"{where}.variant", f"{method!r} needs the truth, not measurements")
+        declared = entry.all_options()
+        for key, values in spec["grid"].items():
+            if key not in declared:
+                raise ConfigError(f"{where}.grid.{key}", f"not an option of tracker {method!r}")
+            for v in values:
+                try:
+                    trackers.base.resolve_options(entry, {key: v})
+                except ValueError as err:
+                    raise ConfigError(f"{where}.grid.{key}", str(err)) from None
+        for key in experiment.tuned_options(cfg["variants"][variant]):
+            if key not in spec["grid"]:
+                raise ConfigError(
+                    f"{where}.grid", f"{key!r} is tuned in {variant!r}: sweep it, or an untuned "
+                    "variant (the sweep runs no tuning)"
+                )
+
+
 def sweep(
     cfg: Mapping[str, Any],
     data: Mapping[str, np.ndarray],
     *,
-    grids: Mapping[str, Mapping[str, Sequence[float]]] | None = None,
+    sweeps: Mapping[str, Mapping[str, Any]] | None = None,
     runs: int | None = None,
     axis: str | None = None,
+    known: Mapping[str, Any] | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """Tab. 1's indicators of each baseline at every point of its parameter grid.
+    """Tab. 1's indicators of each baseline at every point of its sweeps' grids, open loop.
 
     Parameters
     ----------
     cfg : the validated config (``variants``, ``trackers``, ``metrics``, ``scenario``).
     data : the Monte Carlo measurements (``t``, ``truth``, ``z`` of shape (R, 2, T)).
-    grids : ``{variant: {option: values}}``; default ``tuning.grids`` (each tuned variant's
-        tuned options, swept over the tuning rule's candidates).
-    runs : use only the first ``runs`` runs (paired: the same runs at every point).
+    sweeps : ``{name: {"variant": v, "grid": {option: values}}}``; default
+        ``baselines.sweeps``. Every combination of a grid's values is a point, the variant's
+        other options as configured.
+    runs : use only the first ``runs`` runs (paired: the same runs at every point); default
+        ``baselines.runs``.
     axis : the error axis; default ``metrics.tab1_axis``.
+    known : Tab. 1's per-run indicators (:func:`per_run_from_npz` of
+        ``data/indicators_runs.npz``), or None. With them a point at its variant's configured
+        setting is read from them (``from_tab1`` 1) rather than rerun, and ``rls_pf``'s rows on
+        the same runs are added under the sweep name :data:`REFERENCE`.
+    progress : called with a line after each point (a job's log).
 
     Returns
     -------
     list of dict
-        Long form, one row per variant, grid point and indicator: ``variant``, ``method``,
-        ``point``, ``setting`` (``option=value`` pairs), one column per swept option, and
+        Long form, one row per sweep, grid point and indicator: one column per option swept
+        in any sweep (empty where the row's does not set it), ``sweep``, ``variant``,
+        ``method``, ``point``, ``setting`` (``option=value`` pairs), ``at_configured`` (1 at
+        the variant's configured setting), ``from_tab1``, and
         :func:`aptrack.evaluate.summarise`'s ``indicator``, ``unit``, ``mean``, ``ci_low``,
         ``ci_high``, ``runs``.
     """
-    grids = cfg["tuning"]["grids"] if grids is None else grids
+    sweeps = cfg["baselines"]["sweeps"] if sweeps is None else sweeps
+    runs = cfg["baselines"]["runs"] if runs is None and "baselines" in cfg else runs
     axis = axis or cfg["metrics"]["tab1_axis"]
     h = float(cfg["scenario"]["h"])
     z = _subset(data, runs)
+    R = z.shape[0]
     rows = []
-    for variant, grid in grids.items():
+
+    def summary(per_run: Mapping[str, Any], extra: dict[str, Any]) -> None:
+        name = extra["variant"]
+        for row in evaluate_mod.summarise({name: {axis: per_run[axis]}}, cfg):
+            row.pop("tracker")
+            rows.append({**extra, **row})
+
+    for name, spec in sweeps.items():
+        variant = spec["variant"]
         method, params = experiment.variant_spec(cfg, variant)
-        for i, point in enumerate(grid_points(grid)):
+        for i, point in enumerate(grid_points(spec["grid"])):
+            setting = ", ".join(f"{k}={v:g}" for k, v in point.items())
+            extra = {"sweep": name, "variant": variant, "method": method, "point": i,
+                     "setting": setting}
+            configured = all(params.get(k) == v for k, v in point.items())
+            extra["at_configured"] = int(configured)
+            if known is not None and configured and variant in known:
+                per_run = {axis: {k: v[:R] for k, v in known[variant][axis].items()}}
+                summary(per_run, {**extra, "from_tab1": 1, **point})
+                continue
             res = trackers.track(
                 z, h, method, seed=experiment.tracker_seed(cfg), **{**params, **point}
             )
             per_run, _ = experiment.evaluate(
                 data["truth"], data["t"], {variant: res.predicted}, cfg
             )
-            per_run = {variant: {axis: per_run[variant][axis]}}
-            setting = ", ".join(f"{k}={v:g}" for k, v in point.items())
-            extra = {"variant": variant, "method": method, "point": i, "setting": setting}
-            for row in evaluate_mod.summarise(per_run, cfg):
-                row.pop("tracker")
-                rows.append({**extra, **point, **row})
-    return rows
+            summary(per_run[variant], {**extra, "from_tab1": 0, **point})
+            if progress is not None:
+                progress(f"{name} {setting}: done")
+    if known is not None and "rls_pf" in known:
+        per_run = {axis: {k: v[:R] for k, v in known["rls_pf"][axis].items()}}
+        summary(per_run, {"sweep": REFERENCE, "variant": "rls_pf", "method": "rls_pf",
+                          "point": 0, "setting": "as configured", "at_configured": 1,
+                          "from_tab1": 1})
+    # One column per option swept anywhere, empty where a row's sweep does not set it.
+    options = list(dict.fromkeys(k for spec in sweeps.values() for k in spec["grid"]))
+    return [{**dict.fromkeys(options, ""), **r} for r in rows]
 
 
 def row_distance(means: Mapping[str, float], paper: Mapping[str, float], h: float) -> float:
@@ -261,7 +341,9 @@ def paper_row_table(
     The Tab. 1 variant ``rls_pf`` is left out: the question is which *baseline* the paper ran.
     """
     extra = [r for r in variant_rows(per_run, cfg) if r["variant"] != "rls_pf"]
-    return _ranked_table(paper_row_search(sweep_rows, cfg, extra=extra))
+    # The sweep's points read from Tab. 1 are ranked already, on all of its runs.
+    swept = [r for r in sweep_rows if str(r.get("from_tab1", 0)) != "1"]
+    return _ranked_table(paper_row_search(swept, cfg, extra=extra))
 
 
 def closed_paper_row_table(

@@ -301,6 +301,12 @@ def _cmd_closed_metrics(args: argparse.Namespace, cfg: dict) -> None:
         args.tab1: lambda p: store.save_csv(p, tab1),
         args.fig4_data: lambda p: store.save_npz(p, t=t, **bands),
     }
+    if args.choices:
+        from . import metric_choices, scenario
+
+        starts = scenario.segment_starts(cfg["scenario"])
+        choices = metric_choices.rows(truth, t, pointing, cfg, starts)
+        outputs[args.choices] = lambda p: store.save_csv(p, choices)
     for path, write in outputs.items():
         with atomic_path(path) as tmp:
             write(tmp)
@@ -418,6 +424,30 @@ def _cmd_baseline_ratios(args: argparse.Namespace, cfg: dict) -> None:
     per_run = evaluate.per_run_from_npz(store.load_npz(args.runs))
     with atomic_path(args.out) as tmp:
         store.save_csv(tmp, evaluate.ratios_against(per_run, cfg))
+
+
+def _baselines_section(cfg: dict) -> None:
+    if "baselines" not in cfg:
+        raise config_mod.ConfigError("baselines", "the config has no such section")
+
+
+def _cmd_baseline_sweep(args: argparse.Namespace, cfg: dict) -> None:
+    from . import baselines, evaluate, store
+
+    _baselines_section(cfg)
+    known = evaluate.per_run_from_npz(store.load_npz(args.runs))
+    rows = baselines.sweep(cfg, store.load_npz(args.measurements), known=known, progress=_progress)
+    with atomic_path(args.out) as tmp:
+        store.save_csv(tmp, rows)
+
+
+def _cmd_baseline_sweep_figure(args: argparse.Namespace, cfg: dict) -> None:
+    from . import plots_baselines, store
+
+    fig = plots_baselines.sweep_figure(
+        store.read_csv(args.sweep), level=cfg["metrics"]["ci_level"]
+    )
+    _save_figure(fig, args.out, cfg)
 
 
 def _cmd_forest(args: argparse.Namespace, cfg: dict) -> None:
@@ -591,6 +621,8 @@ COMMANDS: dict[str, tuple[Callable, str]] = {
     "fig4": (_cmd_fig4, "draw Fig. 4 (PNG and SVG) from the error bands"),
     "fig3": (_cmd_fig3, "draw Fig. 3 (PNG and SVG) from the scenario"),
     "baseline-ratios": (_cmd_baseline_ratios, "every tracker's paired ratios against rls_pf"),
+    "baseline-sweep": (_cmd_baseline_sweep, "each baseline's indicators across its parameters"),
+    "baseline-sweep-figure": (_cmd_baseline_sweep_figure, "draw the baselines' sweep figure"),
     "forest": (_cmd_forest, "draw one of the report's forest plots (PNG and SVG) of ratios"),
     "report": (_cmd_report, "execute the report notebook into self-contained HTML"),
     "compile": (_cmd_compile, "compile the numba kernels into their cache (before parallel jobs)"),
@@ -676,6 +708,7 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--ratios", _REQ),
         ("--tab1", _REQ),
         ("--fig4-data", _REQ),
+        ("--choices", {"help": "the metric choices' CSV to write (aptrack.metric_choices)"}),
     ],
     "closed-sweep": [
         ("--sweep", {**_REQ, "help": "a key of loop.sweeps"}),
@@ -705,6 +738,15 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
     "baseline-ratios": [
         ("--runs", {**_REQ, "help": "per-run indicators .npz (the metrics stage's)"}),
         ("--out", {**_REQ, "help": "ratio CSV to write"}),
+    ],
+    "baseline-sweep": [
+        ("--measurements", {**_REQ, "help": "measurements .npz (Tab. 1's runs)"}),
+        ("--runs", {**_REQ, "help": "per-run indicators .npz (the metrics stage's)"}),
+        ("--out", {**_REQ, "help": "sweep CSV to write"}),
+    ],
+    "baseline-sweep-figure": [
+        ("--sweep", {**_REQ, "help": "the sweep CSV (data/baselines/sweep.csv)"}),
+        ("--out", _PNG),
     ],
     "forest": [
         ("--kind", {**_REQ, "choices": ["comparison", "loop_sweeps", "sweeps", "faults",

@@ -187,6 +187,10 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
             from . import idstudy
 
             idstudy.check(cfg)
+        if "baselines" in cfg:
+            from . import baselines
+
+            baselines.check(cfg)
     if round(steps) > 10**8:
         raise ConfigError("scenario.h", f"duration_s / h = {steps:g} samples is beyond 1e8")
 

@@ -388,9 +388,8 @@ def baselines_section(ctx: Context) -> list:
 
     per_run = baselines.per_run_from_npz(store.load_npz("data/indicators_runs.npz"))
     indicator_rows = baselines.indicator_rows(per_run, ctx.cfg)
-    search = baselines.paper_row_table(
-        per_run, ctx.cfg, baselines.saved_sweep("data/baselines/sweep.csv")
-    )
+    swept = baselines.saved_sweep("data/baselines/sweep.csv")
+    search = baselines.paper_row_table(per_run, ctx.cfg, swept)
     return [
         Figure(
             "**Every tracker against the paper's PF** (open loop): paired ratios tracker / "
@@ -405,6 +404,7 @@ def baselines_section(ctx: Context) -> list:
         "and a `kalman` mode; `ghk` is the alpha-beta-gamma fixed-gain tracker. Each runs at "
         "its configured setting and, as `*_tuned`, at the setting the held-out tuning rule "
         "chooses (*A tuned-fair baseline*).",
+        *_baseline_sweep(ctx, swept),
         Details(
             "Tab. 1's indicators of every tracker",
             [table(indicator_rows, list(indicator_rows[0]),
@@ -424,6 +424,68 @@ def baselines_section(ctx: Context) -> list:
                    "the paper's value)")],
         ),
     ]
+
+
+def _baseline_sweep(ctx: Context, rows: Sequence[Mapping[str, str]]) -> list:
+    """The baselines' parameter sweep: its figure and its table, where the config runs it."""
+    if not rows:
+        return ["The baselines' parameter sweep is not configured (the `baselines` section)."]
+    sec = ctx.cfg["baselines"]
+    reference = [r for r in rows if r["sweep"] == "reference"]
+    by_point: dict[tuple[str, str], dict[str, Any]] = {}
+    for r in rows:
+        if r["sweep"] == "reference":
+            continue
+        row = by_point.setdefault(
+            (r["sweep"], r["setting"]),
+            {"sweep": r["sweep"], "variant": r["variant"], "setting": r["setting"],
+             "configured": "yes" if r["at_configured"] == "1" else ""},
+        )
+        row[f"{r['indicator']} / {r['unit']}"] = _ci(r, 2 if r["unit"] == "mrad" else 1)
+    table_rows = list(by_point.values())
+    pf = {r["indicator"]: r for r in reference}
+    pf_text = (
+        f" The paper's PF on the same runs: RMSE {_ci(pf['rmse'], 3)} mrad, error margin "
+        f"{_ci(pf['error_margin'], 2)} mrad." if "rmse" in pf and "error_margin" in pf else ""
+    )
+    return [
+        Figure(
+            "**Each baseline against its free parameter** (open loop): Tab. 1's indicators, "
+            f"mean and {ctx.cfg['metrics']['ci_level']:.0%} CI over the first "
+            f"{sec['runs']} of Tab. 1's runs (the same at every point), at each value of the "
+            "parameter swept (`baselines.sweeps`), the others as configured; grey, the paper's "
+            "PF on the same runs; dotted, the configured value. The open loop's response time "
+            "is 0 by construction and is left out.",
+            path="figures/baseline_sweep.png",
+        ),
+        _sweep_text(rows) + pf_text,
+        Details(
+            "The baselines' sweep, point by point",
+            [table(table_rows, list(table_rows[0]),
+                   caption=f"Each sweep point's indicators ({ctx.axis} error, mean [95% CI] "
+                   f"over {sec['runs']} paired runs; configured: the variant's own setting, "
+                   "read from Tab. 1's runs)")],
+        ),
+    ]
+
+
+def _sweep_text(rows: Sequence[Mapping[str, str]]) -> str:
+    """Each sweep's RMSE range, and the points whose RMSE interval lies below the PF's mean."""
+    pf = next((r for r in rows if r["sweep"] == "reference" and r["indicator"] == "rmse"), None)
+    parts, below = [], []
+    for name in dict.fromkeys(r["sweep"] for r in rows if r["sweep"] != "reference"):
+        rmse = [r for r in rows if r["sweep"] == name and r["indicator"] == "rmse"]
+        means = [float(r["mean"]) for r in rmse]
+        parts.append(f"`{rmse[0]['variant']}` ({name}) {min(means):.3g}-{max(means):.3g}")
+        if pf is not None:
+            below += [f"`{r['variant']}` at {r['setting']}" for r in rmse
+                      if float(r["ci_high"]) < float(pf["mean"])]
+    text = "Across each sweep the RMSE (mrad) runs: " + "; ".join(parts) + "."
+    if pf is not None:
+        text += (" Settings whose RMSE interval lies wholly below the PF's mean RMSE: "
+                 + (", ".join(below) if below else "none") + ".")
+    return text + (" Nothing here sets a tracker: the `*_tuned` variants take theirs from the "
+                   "held-out rule.")
 
 
 def tuned(ctx: Context) -> list:
@@ -513,6 +575,7 @@ def closed_loop(ctx: Context) -> list:
             [table(search, list(search[0]), caption="Distance of each closed-loop tracker's "
                    f"Tab. 1 row ({ctx.axis} error) to the paper's Kalman row, closest first")],
         ))
+    out += _metric_choices(ctx)
     if sweep_rows:
         out.append(Details(
             "The closed loop's sweeps, every number",
@@ -521,6 +584,52 @@ def closed_loop(ctx: Context) -> list:
                    f"{ctx.cfg['sweeps']['runs']} paired runs a point, sweep loop_*)")],
         ))
     return out
+
+
+def _metric_choices(ctx: Context) -> list:
+    """The settling band and the response after each join (aptrack.metric_choices)."""
+    path = Path("data/closed/metric_choices.csv")
+    if not path.exists():
+        return []
+    rows = report.read_csv(path)
+    m = ctx.cfg["metrics"]
+    pair = [v for v in ("rls_pf", "kalman") if any(r["variant"] == v for r in rows)]
+    resp = {(r["variant"], r["setting"]): r for r in rows
+            if r["kind"] == "settle_band" and r["indicator"] == "response_time"}
+    bands = list(dict.fromkeys(r["setting"] for r in rows if r["kind"] == "settle_band"))
+    paper = {"rls_pf": 3.6, "kalman": 6.3}
+    said = "; ".join(
+        f"band {b} FOV: " + ", ".join(
+            f"{v} {_ci(resp[(v, b)], 2)} s (paper {paper[v]:g})" for v in pair if (v, b) in resp
+        )
+        for b in bands
+    )
+    band_rows, join_rows = {}, {}
+    for r in rows:
+        target = band_rows if r["kind"] == "settle_band" else join_rows
+        row = target.setdefault((r["variant"], r["setting"]),
+                                {"tracker": r["variant"], "setting": r["setting"]})
+        row[f"{r['indicator']} / {r['unit']}"] = _ci(r, 2)
+    joins = list(join_rows.values())
+    return [
+        "**The response time's open choices, measured** (`aptrack.metric_choices`, from the "
+        "closed loop's own tracks). Tab. 1's response time is the time to the first lock held "
+        f"for {m['hold_s']:g} s within `metrics.settle_band` = {m['settle_band']:g} of the FOV; "
+        "re-scored at the other bands of `metrics.settle_bands`, the closed loop's response "
+        f"times ({ctx.axis} error, mean [95% CI]) are: {said}. After each change of motion "
+        "form the same rule gives the time to a settled lock again (0 when the lock holds "
+        "across the join).",
+        Details(
+            "Tab. 1 in the closed loop at each settling band, and the response after each join",
+            [table(list(band_rows.values()), list(next(iter(band_rows.values()))),
+                   caption=f"The closed loop's Tab. 1 at each settling band ({ctx.axis} "
+                   "error, mean [95% CI])"),
+             *([table(joins, list(joins[0]),
+                      caption="The response after each segment join: the time from the join "
+                      f"to the first settled lock (band {m['settle_band']:g} FOV, held "
+                      f"{m['hold_s']:g} s), mean [95% CI]")] if joins else [])],
+        ),
+    ]
 
 
 def identification(ctx: Context) -> list:

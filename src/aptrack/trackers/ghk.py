@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .base import Filter, InnovationGate, Option, _nullable, prior, transition
-from .linear import BaselineEntry
+from .linear import BaselineEntry, SharedCovariance
 
 GHK_GAINS = Option(
     "ghk_gains",
@@ -73,7 +73,7 @@ def gains(opts: dict[str, Any]) -> tuple[float, float, float]:
     return critical_damping(float(opts["ghk_theta"]))
 
 
-class GHKFilter(Filter):
+class GHKFilter(SharedCovariance, Filter):
     """The g-h-k tracker over S runs (see the module docstring)."""
 
     def __init__(self, h: float, runs: int, opts: dict[str, Any]):
@@ -90,8 +90,9 @@ class GHKFilter(Filter):
         # (I - K H) and K R K^T of the fixed-gain covariance update.
         self.IKH = np.eye(3) - np.outer(self.K, [1.0, 0.0, 0.0])
         self.KRK = self.R * np.outer(self.K, self.K)
-        #: The covariance of each run's prediction error under the CA model (module docstring).
-        self.P = np.full((runs, 3, 3), np.nan)
+        # The covariance of each run's prediction error under the CA model (module docstring),
+        # the same for every run with the same frames used: held once while it is.
+        self._P = np.full((runs, 3, 3), np.nan)
         # Without a gate nothing reads P: the filter keeps a fixed-gain filter's cost.
         self._covariance = opts["innovation_gate"] is not None
 
@@ -100,7 +101,7 @@ class GHKFilter(Filter):
         m0[:, 0] = z
         self.m = np.where(new[:, None], m0, self.m)
         _, P0 = prior(z, self.opts["prior_std"])
-        self.P = np.where(new[:, None, None], P0, self.P)
+        self._hand_over_cov(new, P0, shareable=True)
         self.prediction = np.where(new, z, self.prediction)
 
     def _predict(self) -> None:
@@ -109,23 +110,22 @@ class GHKFilter(Filter):
         # NaN rows (runs not handed over) stay NaN.
         self.m = np.stack([x + dx * dt + 0.5 * ddx * dt**2, dx + ddx * dt, ddx], axis=-1)
         if self._covariance:
-            self.P = _sandwich(self.F, self.P) + self.Q
+            self._set_cov(self.live, _sandwich(self.F, self._P) + self.Q)
         self.prediction = self.m[:, 0].copy()
 
     def _update(self, z: NDArray[np.float64]) -> None:
-        seen, reinit = self.gate.check(z, self.m[:, 0], self.P[:, 0, 0] + self.R, self.live)
+        seen, reinit = self.gate.check(z, self.m[:, 0], self._P[:, 0, 0] + self.R, self.live)
         if seen.any():
             y = np.where(seen, z - self.m[:, 0], 0.0)
             self.m = self.m + y[:, None] * self.K
             if self._covariance:
-                P = _sandwich(self.IKH, self.P) + self.KRK
-                self.P = P if seen.all() else np.where(seen[:, None, None], P, self.P)
+                self._set_cov(seen, _sandwich(self.IKH, self._P) + self.KRK)
         if reinit.any():
             m0, P0 = self.gate.initiation(
                 z, float(self.opts["meas_std"]), self.h, self.opts["prior_std"][2]
             )
             self.m = np.where(reinit[:, None], m0, self.m)
-            self.P = np.where(reinit[:, None, None], P0, self.P)
+            self._set_cov(reinit, P0)
         self.gate.seen(z)
 
     def info(self) -> dict[str, Any]:
@@ -148,7 +148,7 @@ def _sandwich(A: np.ndarray, P: np.ndarray) -> np.ndarray:
     Elementwise sums, so that a run's numbers do not depend on its batch (as
     :func:`~.linear.predict_moments`).
     """
-    AP = (A[:, :, None] * P[:, None, :, :]).sum(axis=-2)
+    AP = (A[:, :, None] * P[:, None, :, :]).sum(axis=-2)  # P: (S, 3, 3), or (1, 3, 3) shared
     return (AP[:, :, None, :] * A[None, :, :]).sum(axis=-1)
 
 

@@ -170,7 +170,54 @@ def update_moments(
     return m_new, P_new, y, s
 
 
-class LinearFilter(Filter):
+class SharedCovariance:
+    """Covariances of S runs (``P``, (S, n, n)), held once while every run has the same one.
+
+    A constant model's covariance does not depend on the measurements, only on when a run was
+    handed over and which frames it used: runs handed over together that use every frame share
+    it, the usual case of a Monte Carlo batch, so it is computed once ((1, n, n), broadcast)
+    until a run departs (a late hand-over, a missing or gated frame, a re-initiation), and then
+    per run. The arithmetic is the same elementwise either way, so a run's numbers do not
+    depend on its batch. The class using it sets ``_P`` and calls :meth:`_hand_over_cov`.
+    """
+
+    runs: int
+    live: NDArray[np.bool_]
+    _P: NDArray[np.float64]
+    _shared: bool = False
+
+    @property
+    def P(self) -> NDArray[np.float64]:
+        """(runs, n, n) every run's covariance (read-only while shared)."""
+        if self._shared:
+            return np.broadcast_to(self._P, (self.runs, *self._P.shape[1:]))
+        return self._P
+
+    def _unshare(self) -> None:
+        """From here on one covariance per run."""
+        if self._shared:
+            self._P = np.broadcast_to(self._P, (self.runs, *self._P.shape[1:])).copy()
+            self._shared = False
+
+    def _hand_over_cov(self, new: NDArray[np.bool_], P0: NDArray, shareable: bool) -> None:
+        """The hand-over's covariance P0 (S, n, n) for the runs flagged ``new``."""
+        if shareable and new.all() and not self.live.any():
+            self._P, self._shared = P0[:1].copy(), True
+        else:
+            self._unshare()
+            self._P = np.where(new[:, None, None], P0, self._P)
+
+    def _set_cov(self, which: NDArray[np.bool_], P: NDArray) -> None:
+        """``P`` (shared or per run) for the runs flagged ``which``; the others keep theirs."""
+        if which.all():
+            # (1, n, n): shared; (S, n, n): per run (with one run, the two are one).
+            self._P, self._shared = P, P.shape[0] == 1
+        else:
+            self._unshare()
+            self._P = np.where(which[:, None, None], P, self._P)
+
+
+class LinearFilter(SharedCovariance, Filter):
     """A Kalman filter on one :class:`Model` over S runs (see the module docstring).
 
     The hand-over prior is the shared one, N((z0, 0, 0), diag(prior_std^2)), restricted to the
@@ -190,7 +237,9 @@ class LinearFilter(Filter):
         self.engine = engine
         n = model.n
         self.m = np.full((runs, n), np.nan)
-        self.P = np.full((runs, n, n), np.nan)
+        self._P = np.full((runs, n, n), np.nan)
+        # A state-dependent model (cs) has a covariance per run; filterpy's filters hold theirs.
+        self._shareable = model.drive is None and engine != "filterpy"
         self.gate = InnovationGate(runs, opts["innovation_gate"], opts["reacquire_after"])
         self._filters: list | None = None
         if engine == "filterpy":
@@ -208,7 +257,7 @@ class LinearFilter(Filter):
         m0, P0 = prior(z, self.opts["prior_std"])
         m0, P0 = m0[:, :n], P0[:, :n, :n]
         self.m = np.where(new[:, None], m0, self.m)
-        self.P = np.where(new[:, None, None], P0, self.P)
+        self._hand_over_cov(new, P0, self._shareable)
         self.prediction = np.where(new, self.m[:, 0], self.prediction)
         if self._filters is not None:
             for s in np.flatnonzero(new):
@@ -225,31 +274,26 @@ class LinearFilter(Filter):
                 Q = np.broadcast_to(Q, (1, n, n))[0]
                 kf.predict(u=np.array([[1.0]]), B=u.reshape(n, 1), F=self.model.F, Q=Q)
                 self.m[s] = kf.x[:, 0]
-                self.P[s] = kf.P
+                self._P[s] = kf.P
         else:
-            m, P = predict_moments(self.model, self.m, self.P)
-            if self.live.all():
-                self.m, self.P = m, P
-            else:
-                self.m = np.where(self.live[:, None], m, self.m)
-                self.P = np.where(self.live[:, None, None], P, self.P)
+            m, P = predict_moments(self.model, self.m, self._P)
+            live = self.live
+            self.m = m if live.all() else np.where(live[:, None], m, self.m)
+            self._set_cov(live, P)
         self.prediction = self.m[:, 0].copy()
 
     def _update(self, z: NDArray[np.float64]) -> None:
-        seen, reinit = self.gate.check(z, self.m[:, 0], self.P[:, 0, 0] + self.R, self.live)
+        seen, reinit = self.gate.check(z, self.m[:, 0], self._P[:, 0, 0] + self.R, self.live)
         if self._filters is not None:
             for s in np.flatnonzero(self.live):
                 kf = self._filters[s]
                 kf.update(np.array([[z[s]]]) if seen[s] else None)
                 self.m[s] = kf.x[:, 0]
-                self.P[s] = kf.P
+                self._P[s] = kf.P
         elif seen.any():
-            m, P, _, _ = update_moments(self.m, self.P, np.where(seen, z, 0.0), self.R)
-            if seen.all():
-                self.m, self.P = m, P
-            else:
-                self.m = np.where(seen[:, None], m, self.m)
-                self.P = np.where(seen[:, None, None], P, self.P)
+            m, P, _, _ = update_moments(self.m, self._P, np.where(seen, z, 0.0), self.R)
+            self.m = m if seen.all() else np.where(seen[:, None], m, self.m)
+            self._set_cov(seen, P)
         if reinit.any():
             self._reinitialise(reinit, z)
         self.gate.seen(z)
@@ -262,7 +306,7 @@ class LinearFilter(Filter):
         )
         m0, P0 = m0[:, :n], P0[:, :n, :n]
         self.m = np.where(runs[:, None], m0, self.m)
-        self.P = np.where(runs[:, None, None], P0, self.P)
+        self._set_cov(runs, P0)
         for s in np.flatnonzero(runs) if self._filters is not None else ():
             self._filters[s].x = m0[s].reshape(n, 1)
             self._filters[s].P = P0[s].copy()
