@@ -589,21 +589,21 @@ def test_a_bad_baseline_sweep_is_refused_in_one_line(default_config, sweep, key)
 
     from aptrack import config
 
-    # The section's own check, which config.validate calls (the last case below goes through it).
+    # The section's own check, which config.validate calls.
     cfg = copy.deepcopy(default_config)
     cfg["baselines"]["sweeps"] = {"s": sweep}
     with pytest.raises(config.ConfigError, match=f"^config error: {key.replace('.', '[.]')}: "):
         baselines.check(cfg)
 
 
-def test_more_sweep_runs_than_tab1_has_are_refused_by_the_config(default_config):
+def test_the_config_checks_the_baselines_section(default_config):
     import copy
 
     from aptrack import config
 
     cfg = copy.deepcopy(default_config)
-    cfg["baselines"]["runs"] = cfg["monte_carlo"]["runs"] + 1
-    with pytest.raises(config.ConfigError, match=r"^config error: baselines\.runs: "):
+    cfg["baselines"]["sweeps"]["cv_q"]["variant"] = "nope"
+    with pytest.raises(config.ConfigError, match=r"^config error: baselines\.sweeps\.cv_q\.var"):
         config.validate(cfg)
 
 

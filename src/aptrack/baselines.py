@@ -67,14 +67,11 @@ def check(cfg: Mapping[str, Any]) -> None:
 
     Each sweep's variant is defined and filters measurements; each swept option is one its
     tracker declares, every value within the option's schema; a variant's ``tuned`` options
-    are all swept (the sweep runs no tuning); ``runs`` is at most Tab. 1's.
+    are all swept (the sweep runs no tuning). (``runs`` beyond Tab. 1's: all of Tab. 1's.)
     """
     from .config import ConfigError
 
-    sec = cfg["baselines"]
-    if sec["runs"] > cfg["monte_carlo"]["runs"]:
-        raise ConfigError("baselines.runs", "more runs than monte_carlo.runs (Tab. 1's runs)")
-    for name, spec in sec["sweeps"].items():
+    for name, spec in cfg["baselines"]["sweeps"].items():
         where = f"baselines.sweeps.{name}"
         variant = spec["variant"]
         if variant not in cfg["variants"]:
@@ -120,7 +117,7 @@ def sweep(
         ``baselines.sweeps``. Every combination of a grid's values is a point, the variant's
         other options as configured.
     runs : use only the first ``runs`` runs (paired: the same runs at every point); default
-        ``baselines.runs``.
+        ``baselines.runs`` (all of the data's where it holds fewer, as a small test config's).
     axis : the error axis; default ``metrics.tab1_axis``.
     known : Tab. 1's per-run indicators (:func:`per_run_from_npz` of
         ``data/indicators_runs.npz``), or None. With them a point at its variant's configured
