@@ -835,7 +835,7 @@ rule servo:
 
 rule identified:
     input:
-        code("evaluate.py", "plots.py", "scenario.py"),
+        code("evaluate.py", "plots.py", "scenario.py", "trajectory.py"),
         track="data/tracks/rls_pf.npz",
         measurements="data/measurements.npz",
         scenario="data/scenario.csv",

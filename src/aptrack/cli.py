@@ -50,19 +50,31 @@ def _cmd_scenario(args: argparse.Namespace, cfg: dict) -> None:
         scenario.save(scn, tmp)
 
 
-def _cmd_measure(args: argparse.Namespace, cfg: dict) -> None:
-    from . import measure, scenario, store
+def _wall_trajectory(cfg: dict, path: str | None = None):
+    """The paper's wall path as a trajectory: read from ``path`` (the scenario's CSV) or built.
 
-    scn = scenario.load(args.scenario, cfg["scenario"])
+    Every stage after the scenario's takes a :class:`aptrack.trajectory.Trajectory`; the wall
+    path is converted here, in one place, by :func:`aptrack.trajectory.from_scenario`.
+    """
+    from . import scenario, trajectory
+
+    scn = scenario.build(cfg["scenario"]) if path is None else scenario.load(path, cfg["scenario"])
+    return trajectory.from_scenario(scn)
+
+
+def _cmd_measure(args: argparse.Namespace, cfg: dict) -> None:
+    from . import measure, store
+
+    traj = _wall_trajectory(cfg, args.scenario)
     with atomic_path(args.out) as tmp:
-        store.save_npz(tmp, **measure.measurements(scn, cfg))
+        store.save_npz(tmp, **measure.measurements(traj, cfg))
 
 
 def _cmd_tune(args: argparse.Namespace, cfg: dict) -> None:
-    from . import experiment, measure, scenario, store
+    from . import experiment, measure, store
 
-    scn = scenario.load(args.scenario, cfg["scenario"])
-    rows = experiment.tune(cfg, measure.measurements(scn, cfg, held_out=True))
+    traj = _wall_trajectory(cfg, args.scenario)
+    rows = experiment.tune(cfg, measure.measurements(traj, cfg, held_out=True))
     with atomic_path(args.out) as tmp:
         store.save_csv(tmp, rows)
 
@@ -143,15 +155,15 @@ def _cmd_metrics(args: argparse.Namespace, cfg: dict) -> None:
 
 def _point_data(cfg: dict, sweep: str, point: int) -> tuple[dict, dict]:
     """A sweep point's config and its measurements (regenerated: cheap and deterministic)."""
-    from . import measure, scenario
+    from . import measure
 
     pcfg = config_mod.sweep_point(cfg, sweep, point)
-    return pcfg, measure.measurements(scenario.build(pcfg["scenario"]), pcfg)
+    return pcfg, measure.measurements(_wall_trajectory(pcfg), pcfg)
 
 
 def _fault_data(cfg: dict, fault: str) -> tuple[dict, dict]:
     """A fault scenario's config and its faulty measurements (regenerated, as a sweep point's)."""
-    from . import measure, scenario
+    from . import measure
 
     if fault not in cfg["faults"]["scenarios"]:
         raise config_mod.ConfigError(
@@ -159,7 +171,7 @@ def _fault_data(cfg: dict, fault: str) -> tuple[dict, dict]:
             f"no fault scenario named {fault!r}; defined: {sorted(cfg['faults']['scenarios'])}",
         )
     pcfg = config_mod.fault_point(cfg, fault)
-    return pcfg, measure.measurements(scenario.build(pcfg["scenario"]), pcfg)
+    return pcfg, measure.measurements(_wall_trajectory(pcfg), pcfg)
 
 
 def _cmd_sweep_track(args: argparse.Namespace, cfg: dict) -> None:
@@ -316,10 +328,10 @@ def _cmd_closed_metrics(args: argparse.Namespace, cfg: dict) -> None:
 def _cmd_closed_sweep(args: argparse.Namespace, cfg: dict) -> None:
     import json
 
-    from . import evaluate, experiment, measure, scenario, store
+    from . import evaluate, experiment, measure, store
 
     pcfg = config_mod.loop_sweep_point(cfg, args.sweep, args.point)
-    data = measure.measurements(scenario.build(pcfg["scenario"]), pcfg)
+    data = measure.measurements(_wall_trajectory(pcfg), pcfg)
     extra = {
         "sweep": f"loop_{args.sweep}",
         "point": args.point,
@@ -415,6 +427,8 @@ def _save_figure(fig, out: str, cfg: dict) -> None:
 def _cmd_fig3(args: argparse.Namespace, cfg: dict) -> None:
     from . import plots, scenario
 
+    # Fig. 3 is the wall source's own figure: it draws the spot on the wall, so it reads the
+    # scenario itself, not the trajectory (the angles) the other stages take.
     scn = scenario.load(args.scenario, cfg["scenario"])
     _save_figure(plots.fig3_trajectory(scn), args.out, cfg)
 
@@ -440,13 +454,13 @@ def _cmd_servo(args: argparse.Namespace, cfg: dict) -> None:
 
 def _cmd_identified(args: argparse.Namespace, cfg: dict) -> None:
     """The identified (a, b) of the open-loop PF as a figure, and the raw-sample LS bias."""
-    from . import evaluate, plots, scenario, store
+    from . import evaluate, plots, store
 
     meas = store.load_npz(args.measurements)
     params = store.load_npz(args.track)["params"].astype(float)
-    scn = scenario.load(args.scenario, cfg["scenario"])
+    traj = _wall_trajectory(cfg, args.scenario)
     fig = plots.fig_identification(meas["t"], evaluate.identified_bands(params),
-                                   scn.segment_starts, cfg["trackers"]["a_bounds"])
+                                   traj.segment_starts, cfg["trackers"]["a_bounds"])
     _save_figure(fig, args.figure, cfg)
     _write_json(args.out, evaluate.errors_in_variables(meas["z"], meas["truth"],
                                                        cfg["scenario"]["h"]))

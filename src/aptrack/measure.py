@@ -1,7 +1,9 @@
-"""The sensor: the angles of Sec. 3's experiment as the tracking camera measures them; faults.
+"""The sensor: a trajectory's angles as the tracking camera measures them; faults.
 
 Each Monte Carlo run adds its own white Gaussian noise (``measurement.meas_std_mrad`` per axis)
-to the true azimuth and elevation of eq. (15). Run i draws from the i-th child of the
+to the true azimuth and elevation of a :class:`aptrack.trajectory.Trajectory`: the paper's wall
+path (Sec. 3, eq. (15), converted by :func:`aptrack.trajectory.from_scenario`) or any other
+source (an aircraft, a satellite pass, a user's recording). Run i draws from the i-th child of the
 measurement stream of ``np.random.SeedSequence(seed)``, so every tracker sees the same
 realisations (paired runs) and a run's noise does not depend on how many runs are made.
 
@@ -51,6 +53,7 @@ from numpy.typing import NDArray
 
 from .rng import Seed, run_seeds
 from .scenario import Scenario
+from .trajectory import Trajectory, from_scenario
 
 AXES = ("azimuth", "elevation")
 #: The fault models, in the order they are applied; each draws from its own grandchild stream.
@@ -266,14 +269,16 @@ def gap_end(cfg: Mapping[str, Any], t: NDArray[np.float64]) -> float | None:
 
 
 def measurements(
-    scn: Scenario, cfg: Mapping[str, Any], held_out: bool = False
+    traj: Trajectory, cfg: Mapping[str, Any], held_out: bool = False
 ) -> dict[str, np.ndarray]:
     """Noisy measurements of both axes for every Monte Carlo run, with any configured faults.
 
     Parameters
     ----------
-    scn
-        The scenario (true angles).
+    traj
+        The true angles: any :class:`~aptrack.trajectory.Trajectory`. A
+        :class:`~aptrack.scenario.Scenario` (the wall path itself, as earlier releases took) is
+        converted by :func:`~aptrack.trajectory.from_scenario`, to the same arrays.
     cfg
         The whole validated config (``seed``, ``measurement``, ``monte_carlo``, ``tuning``).
     held_out
@@ -285,7 +290,9 @@ def measurements(
         ``t`` (T,), ``truth`` (2, T), ``z`` (R, 2, T) in rad, axes in :data:`AXES` order; NaN in
         ``z`` where a fault lost the sample.
     """
-    truth = np.stack([scn.azimuth, scn.elevation])
+    if isinstance(traj, Scenario):
+        traj = from_scenario(traj)
+    truth = np.stack([traj.azimuth, traj.elevation])
     runs = int(cfg["tuning"]["runs"] if held_out else cfg["monte_carlo"]["runs"])
     sigma = float(cfg["measurement"]["meas_std_mrad"]) * 1e-3
     seed = int(cfg["seed"])
@@ -295,9 +302,9 @@ def measurements(
     )
     faults = cfg["measurement"].get("faults") or {}
     if not faults:
-        return {"t": scn.t, "truth": truth, "z": truth[None] + sigma * noise}
-    z = apply_faults(truth, noise, scn.t, sigma, faults, fault_stream(seed, held_out))
-    return {"t": scn.t, "truth": truth, "z": z}
+        return {"t": traj.t, "truth": truth, "z": truth[None] + sigma * noise}
+    z = apply_faults(truth, noise, traj.t, sigma, faults, fault_stream(seed, held_out))
+    return {"t": traj.t, "truth": truth, "z": z}
 
 
 def describe(faults: Mapping[str, Mapping[str, Any]]) -> str:

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from . import model, scenario
+from . import model, scenario, trajectory
 
 #: Elevation about which the model paths move, rad: a line of sight 0.3 rad above the horizon,
 #: so cos(E) in the radial error is that of a typical tracking geometry, not 1.
@@ -82,19 +82,29 @@ def jerk_path(duration_s: float, segment_s: float, jerk: float, h: float):
 
 def wall_path(cfg: Mapping[str, Any], window_s: tuple[float, float], rate_scale: float):
     """The paper's path in ``window_s`` = (start, duration), angles scaled about the first."""
-    scn = scenario.build(cfg["scenario"])
+    return window(
+        trajectory.from_scenario(scenario.build(cfg["scenario"])), window_s, rate_scale
+    )
+
+
+def window(traj: trajectory.Trajectory, window_s: tuple[float, float], rate_scale: float):
+    """A trajectory in ``window_s`` = (start, duration), its angles scaled about the first.
+
+    Returns ``t`` (from the window's start), ``truth`` (2, T), the segment starts inside the
+    window (0 first; only 0 for a trajectory without marks) and None (no true (a, b)).
+    """
     start, length = window_s
-    sel = (scn.t >= start - 1e-9) & (scn.t < start + length - 1e-9)
+    sel = (traj.t >= start - 1e-9) & (traj.t < start + length - 1e-9)
     if sel.sum() < 10:
         raise ValueError(f"window {list(window_s)} holds fewer than 10 samples of the path")
-    truth = np.stack([scn.azimuth[sel], scn.elevation[sel]])
+    truth = np.stack([traj.azimuth[sel], traj.elevation[sel]])
     truth = truth[:, :1] + rate_scale * (truth - truth[:, :1])
     if rate_scale != 1:
         # Scaled, the elevation would leave [-pi/2, pi/2]: centred on ELEVATION0 instead.
         truth[1] += ELEVATION0 - truth[1].mean()
-    t = scn.t[sel] - scn.t[sel][0]
-    inside = (scn.segment_starts > start) & (scn.segment_starts < start + length)
-    starts = scn.segment_starts[inside]
+    t = traj.t[sel] - traj.t[sel][0]
+    marks = np.empty(0) if traj.segment_starts is None else np.asarray(traj.segment_starts)
+    starts = marks[(marks > start) & (marks < start + length)]
     return t, truth, np.r_[0.0, starts - start], None
 
 

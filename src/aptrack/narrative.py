@@ -117,11 +117,12 @@ class Context:
         self.loops = sorted(("open", "closed"), key=lambda m: m != self.lead)
 
     @cached_property
-    def scn(self):
-        """The paper's maneuver (``data/scenario.csv``)."""
-        from . import scenario
+    def traj(self):
+        """The paper's maneuver (``data/scenario.csv``) as the trajectory the stages take."""
+        from . import scenario, trajectory
 
-        return scenario.load("data/scenario.csv", self.cfg["scenario"])
+        scn = scenario.load("data/scenario.csv", self.cfg["scenario"])
+        return trajectory.from_scenario(scn)
 
     @cached_property
     def tab1(self) -> dict[str, list[dict[str, str]]]:
@@ -961,7 +962,7 @@ def method(ctx: Context) -> list:
 
 def experiment_section(ctx: Context) -> list:
     """The experiment: Fig. 3 and the maneuver's segments."""
-    scn, h = ctx.scn, ctx.h
+    traj, h = ctx.traj, ctx.h
     durations = [s["duration_s"] for s in ctx.cfg["scenario"]["segments"]]
     return [
         Figure(
@@ -977,10 +978,10 @@ def experiment_section(ctx: Context) -> list:
                 [{"segment": i + 1, "motion": label, "start / s": f"{s0:g}",
                   "duration / s": f"{d:g}"}
                  for i, (label, s0, d) in enumerate(
-                     zip(scn.labels, scn.segment_starts, durations, strict=True))],
+                     zip(traj.segment_labels, traj.segment_starts, durations, strict=True))],
                 ["segment", "motion", "start / s", "duration / s"],
                 caption=f"The maneuver: {len(durations)} segments, {sum(durations):g} s in all, "
-                f"sampled every {h:g} s ({scn.t.size} samples)",
+                f"sampled every {h:g} s ({traj.t.size} samples)",
             )],
         ),
     ]

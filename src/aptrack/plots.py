@@ -38,10 +38,15 @@ def _mark_segments(ax, starts: Iterable[float]) -> None:
 def fig3_trajectory(scn: Scenario) -> Figure:
     """Fig. 3: the spot's path on the wall, and the azimuth and elevation it produces.
 
+    The wall source's own figure: it takes the :class:`~aptrack.scenario.Scenario`, not a
+    :class:`~aptrack.trajectory.Trajectory`, because the wall geometry it draws (the spot's
+    y, z on the wall) belongs to that source alone; every other stage takes the trajectory
+    (:func:`aptrack.trajectory.from_scenario`), the angles on the right.
+
     Parameters
     ----------
     scn
-        The sampled scenario.
+        The sampled wall path.
 
     Returns
     -------

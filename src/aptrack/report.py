@@ -308,10 +308,11 @@ def loop_facts(ctx: Any, loop: str) -> dict[str, Any]:
     """The measured facts of one loop for the claims Tab. 1 does not cover.
 
     ``ctx`` gives ``errors(loop, tracker)`` (per run, the Tab. 1 error in rad, or None where
-    the tracker did not run in that loop), ``meas["t"]`` and ``scn.segment_starts``. Returns
-    ``below2`` (rls_pf's mean fraction of samples with an error below 2 mrad after the first
-    second), ``join_max`` (mean over runs of the largest error within :data:`JOIN_WINDOW_S`
-    after the joins, mrad, per tracker) and ``join_window``; None for what was not run.
+    the tracker did not run in that loop), ``meas["t"]`` and ``traj.segment_starts`` (the
+    trajectory's segment marks). Returns ``below2`` (rls_pf's mean fraction of samples with an
+    error below 2 mrad after the first second), ``join_max`` (mean over runs of the largest
+    error within :data:`JOIN_WINDOW_S` after the joins, mrad, per tracker) and
+    ``join_window``; None for what was not run.
     """
     import numpy as np
 
@@ -324,7 +325,7 @@ def loop_facts(ctx: Any, loop: str) -> dict[str, Any]:
     for tracker in ("rls_pf", "kalman"):
         err = ctx.errors(loop, tracker)
         join[tracker] = None if err is None else 1e3 * float(
-            np.mean(evaluate.join_max_error(err, t, ctx.scn.segment_starts, JOIN_WINDOW_S))
+            np.mean(evaluate.join_max_error(err, t, ctx.traj.segment_starts, JOIN_WINDOW_S))
         )
     return {"below2": below2, "join_max": join, "join_window": JOIN_WINDOW_S}
 

@@ -323,12 +323,32 @@ def _wall(opts: Mapping[str, Any], h: float, where: str) -> Trajectory:
         scn = scenario.build({**section, "h": h})
     except (KeyError, TypeError, ValueError) as err:
         raise ConfigError(f"{where}.scenario", f"not a valid scenario section ({err!r})") from None
+    return from_scenario(scn)
+
+
+def from_scenario(scn: Any) -> Trajectory:
+    """The trajectory of the paper's wall path: the one conversion from the ``wall`` source.
+
+    Parameters
+    ----------
+    scn : aptrack.scenario.Scenario
+        The sampled wall path (:func:`aptrack.scenario.build` or :func:`aptrack.scenario.load`
+        of ``data/scenario.csv``).
+
+    Returns
+    -------
+    Trajectory
+        The tracking system's angles of eq. (15), the very arrays of ``scn`` (no copy, no
+        arithmetic, so every file downstream is byte-identical to one made from the scenario),
+        its segment starts and labels. The wall geometry (the spot's y, z and the turntable's
+        own angles of eq. (14)) stays with the scenario: only Fig. 3 draws it.
+    """
     return Trajectory(
         t=scn.t,
         azimuth=scn.azimuth,
         elevation=scn.elevation,
         segment_starts=scn.segment_starts,
-        segment_labels=scn.labels,
+        segment_labels=tuple(scn.labels),
         source={"source": "wall", "equation": "(15)"},
     )
 
