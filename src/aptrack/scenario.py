@@ -20,6 +20,11 @@ Eq. (14) gives the turntable's own angles, eq. (15) the angles the tracking syst
 along the wall, sees. Both use the arctangent of L over the horizontal offset; we evaluate it as
 ``arctan2(L, offset)``, equal to the paper's arctan(L / offset) where the offset is positive and
 continuous where the spot crosses the perpendicular (the printed form jumps by pi there).
+
+This module is the ``wall`` source of trajectories and the only stage that knows the wall: the
+stages after it (measurement, tracking, evaluation) take the angles of eq. (15) as an
+:class:`aptrack.trajectory.Trajectory`, converted by :func:`aptrack.trajectory.from_scenario`;
+the wall geometry (y, z and the turntable's eq. (14) angles) is drawn by Fig. 3 alone.
 """
 
 from __future__ import annotations
