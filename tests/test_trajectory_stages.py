@@ -50,3 +50,14 @@ def test_a_trajectory_that_is_not_the_wall_runs_measure_track_evaluate(cfg, vari
     # against them, would be off by the ~1 rad between the two paths).
     assert np.all(np.isfinite(rmse)) and np.all(rmse < 10 * sigma)
     assert np.all(per_run["radial"]["acquired"] == 1.0)
+
+
+def test_a_window_of_a_trajectory_without_marks_starts_at_its_own_start(cfg):
+    from aptrack import modelpaths
+
+    traj = _arc(float(cfg["scenario"]["h"]))
+    t, truth, starts, params = modelpaths.window(traj, (2.0, 5.0), 1.0)
+    k = round(2.0 / traj.h)
+    np.testing.assert_array_equal(truth[0], traj.azimuth[k : k + t.size])
+    assert t[0] == 0.0 and t.size == round(5.0 / traj.h)
+    assert list(starts) == [0.0] and params is None
