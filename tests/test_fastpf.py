@@ -95,6 +95,41 @@ def test_discretize_is_models_bit_for_bit(h, a_scale):
         np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
 
 
+
+
+@pytest.mark.parametrize("dt", [0.03, 1e-3, 0.5])
+@pytest.mark.parametrize("a_scale", [1.0, 20.0, 200.0])
+def test_extrapolate_is_linear_extrapolates_bit_for_bit(dt, a_scale):
+    """The closed loop's compiled extrapolation (F m + u) is base.linear_extrapolate's.
+
+    The means span many magnitudes and signs, so that a sum formed in another order than
+    numpy's einsum would show in the last bits; a = 200 takes numpy's branch.
+    """
+    from aptrack.trackers.base import linear_extrapolate
+
+    rng = np.random.default_rng(3)
+    S = 500
+    a = rng.uniform(-a_scale, 0.0, S)
+    b = rng.standard_normal(S) * 1e-2
+    mean = rng.standard_normal((S, 3)) * np.exp(rng.uniform(-12.0, 3.0, (S, 3)))
+    mean[0] = np.nan  # a run not handed over
+    got = fastpf.extrapolate(mean, a, b, dt)
+    want = linear_extrapolate(mean, a, b, dt)
+    np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
+    np.testing.assert_array_equal(fastpf.extrapolate(mean, a, b, 0.0), mean)
+    with pytest.raises(ValueError, match="dt must be"):
+        fastpf.extrapolate(mean, a, b, -1.0)
+
+
+def test_bounded_params_clip_a_and_move_b_along_the_covariance():
+    theta = np.array([[-30.0, 1.0], [-5.0, 2.0], [3.0, -1.0]])
+    P = np.array([[[2.0, 0.5], [0.5, 1.0]]] * 3)
+    a, b = fastpf.bounded_params(theta, P, np.array([-20.0, 0.0]), np.array([-0.5, 10.0]))
+    np.testing.assert_array_equal(a, [-20.0, -5.0, 0.0])
+    # b + P01 / P00 (a_clipped - a), then b clipped to its bounds.
+    np.testing.assert_array_equal(b, [1.0 + 0.25 * 10.0, 2.0, -0.5])
+    a, b = fastpf.bounded_params(theta, P, np.empty(0), np.empty(0))
+    np.testing.assert_array_equal(np.stack([a, b], axis=-1), theta)
 def test_cap_eigenvalues_matches_eigh_and_keeps_the_excited_direction():
     rng = np.random.default_rng(2)
     A = rng.standard_normal((500, 2, 2))

@@ -253,3 +253,29 @@ def test_update_predict_is_update_then_predict():
         np.testing.assert_array_equal(b.params, a.params)
     for key, value in a.info().items():
         np.testing.assert_array_equal(b.info()[key], value)
+
+
+def test_held_update_runs_as_if_run_at_once():
+    """The compiled PF holds an update until the filter is read (then fuses it with the next
+    prediction): the same numbers as a filter read after every update, whatever the caller does
+    to its array meanwhile, and an update read by mean, info or extrapolate alone."""
+    z = series(120, 4, seed=6)
+    held = trackers.make("rls_pf", H, runs=4, seed=8, n_particles=200)
+    eager = trackers.make("rls_pf", H, runs=4, seed=8, n_particles=200)
+    buf = np.empty(4)
+    for k in range(z.shape[1]):
+        buf[:] = z[:, k]
+        held.update(buf)
+        buf[:] = 1e3  # the caller reuses its array before the update has run
+        eager.update(z[:, k])
+        mean = eager.mean  # read: the update runs now, on its own
+        if k % 10 == 3:
+            np.testing.assert_array_equal(held.extrapolate(0.03), eager.extrapolate(0.03))
+        np.testing.assert_array_equal(held.predict(), eager.predict())
+        np.testing.assert_array_equal(held.params, eager.params)
+    held.update(z[:, 0])
+    eager.update(z[:, 0])
+    np.testing.assert_array_equal(held.mean, eager.mean)
+    assert not np.array_equal(held.mean, mean)
+    for key, value in eager.info().items():
+        np.testing.assert_array_equal(held.info()[key], value)

@@ -434,6 +434,82 @@ def discretize(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.n
 
 
 @njit(cache=True, error_model="numpy")
+def _carry_series(z, ez, b, h, h2, h3, coef, mean, out) -> bool:
+    """linear_extrapolate's F(a, h) m + u(a, b, h) if every |z| = |a h| is below the threshold.
+
+    :func:`_discretize_series`'s F and u, then the product as numpy's einsum "sij,sj->si" forms
+    it, ((F_i0 m_0 + F_i2 m_2) + F_i1 m_1) (its contiguous inner loop pairs the even and the odd
+    terms; a test checks the bits), plus u. False (nothing written) where |z| is too large.
+    """
+    for s in range(z.shape[0]):
+        if not abs(z[s]) < SERIES_THRESHOLD:
+            return False
+    F = np.empty((3, 3))
+    u = np.empty(3)
+    for s in range(z.shape[0]):
+        p1 = _phi(1, z[s], coef)
+        p2 = _phi(2, z[s], coef)
+        p3 = _phi(3, z[s], coef)
+        F[0, 0], F[0, 1], F[0, 2] = 1.0, h, h2 * p2
+        F[1, 0], F[1, 1], F[1, 2] = 0.0, 1.0, h * p1
+        F[2, 0], F[2, 1], F[2, 2] = 0.0, 0.0, ez[s]
+        u[0] = (h3 * p3) * b[s]
+        u[1] = (h2 * p2) * b[s]
+        u[2] = (h * p1) * b[s]
+        m0, m1, m2 = mean[s, 0], mean[s, 1], mean[s, 2]
+        for i in range(3):
+            out[s, i] = ((F[i, 0] * m0 + F[i, 2] * m2) + F[i, 1] * m1) + u[i]
+    return True
+
+
+def extrapolate(mean: np.ndarray, a: np.ndarray, b: np.ndarray, dt: float) -> np.ndarray:
+    """``base.linear_extrapolate(mean, a, b, dt)`` for (S, 3) mean and (S,) a, b, bit for bit.
+
+    Why: the closed loop extrapolates every frame, and the numpy form is a discretize and an
+    einsum, a dozen small calls each slow after the kernel's sweep. Compiled where every
+    |a dt| is below the series threshold (the bounded a always is at these frame rates), numpy's
+    operations otherwise; e^(a dt) is numpy's, as in :func:`discretize`.
+    """
+    from .trackers.base import linear_extrapolate
+
+    if np.isfinite(dt) and dt > 0 and mean.ndim == 2 and a.ndim == 1 and b.shape == a.shape:
+        z = a * dt
+        out = np.empty((z.shape[0], 3))
+        if _carry_series(
+            z, np.exp(z), b, dt, dt**2, dt**3, PHI_COEFFICIENTS, np.ascontiguousarray(mean), out
+        ):
+            return out
+    return linear_extrapolate(mean, a, b, dt, discretize)
+
+
+@njit(cache=True, error_model="numpy")
+def bounded_params(
+    theta: np.ndarray, P: np.ndarray, a_bounds: np.ndarray, b_bounds: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every run's (a, b) in use, as ``rls_pf._bounded_params`` computes them.
+
+    ``a_bounds`` and ``b_bounds``: (lo, hi), or empty for none (an inactive identification
+    has none): a clipped to its bounds and b moved along the RLS covariance by P01 / P00 times
+    the clip (added for every run, as numpy does, even where it is 0), then b clipped.
+    """
+    S = theta.shape[0]
+    a = np.empty(S)
+    b = np.empty(S)
+    for s in range(S):
+        ai = theta[s, 0]
+        bi = theta[s, 1]
+        if a_bounds.shape[0] == 2:
+            clipped = min(max(ai, a_bounds[0]), a_bounds[1])
+            bi = bi + P[s, 0, 1] / P[s, 0, 0] * (clipped - ai)
+            ai = clipped
+        if b_bounds.shape[0] == 2:
+            bi = min(max(bi, b_bounds[0]), b_bounds[1])
+        a[s] = ai
+        b[s] = bi
+    return a, b
+
+
+@njit(cache=True, error_model="numpy")
 def _row(window: np.ndarray, h: float, off: int) -> tuple[float, float, float]:
     """Eq. (5)-(6) from window[off:off + 6] (oldest first), as identify.regressor_row."""
     x_km4 = window[off]
@@ -1142,6 +1218,7 @@ class State:
         self.u = np.empty(N)
         self.cov = np.empty((3, 3))
         self.L = np.zeros((3, 3))
+        self.backward = True  # the direction of the last fused sweep (update_predict)
 
     def predict(self, runs, first, fp, ip, coef, out, used):
         """Eq. (2) into the next frame for the runs flagged in ``runs``.
@@ -1155,11 +1232,16 @@ class State:
         )
 
     def update_predict(self, runs, z, fp, ip, coef, out, used):
-        """:meth:`update` then :meth:`predict` (not a hand-over frame), run by run."""
+        """:meth:`update` then :meth:`predict` (not a hand-over frame), run by run.
+
+        The runs are visited first to last and last to first in turn (see
+        :func:`step_update_predict`).
+        """
+        self.backward = not self.backward
         step_update_predict(
             runs, z, self.X, self.cur, self.W, self.wc, self.spare, self.st, self.m, self.theta,
             self.P, self.tr, self.window, self.rng, self.counts, self.ll, self.e, self.cdf,
-            self.idx, self.u, self.cov, self.L, fp, ip, coef, out, used,
+            self.idx, self.u, self.cov, self.L, fp, ip, coef, out, used, self.backward,
         )
 
     def update(self, runs, z, fp, ip):
@@ -1215,20 +1297,26 @@ def step_update(
 @njit(cache=True, error_model="numpy")
 def step_update_predict(
     runs, z, X, cur, W, wc, spare, st, m, theta, P, tr, window, rng, counts, ll, e, cdf, idx, u,
-    cov, L, fp, ip, coef, out, used,
+    cov, L, fp, ip, coef, out, used, backward,
 ):
     """:func:`step_update` then :func:`step_predict` (not a hand-over frame), run by run.
 
     Why: the prediction then finds the run's particles in L1 from its update, as in
     :func:`run`, instead of fetching 100 runs' state from L3 a second time (the closed loop
-    steps in this order).
+    steps in this order). ``backward``: visit the runs last to first, which the caller
+    alternates from frame to frame: 100 runs' 32 KB each overflow the 2 MB L2, and a sweep in
+    the same direction every frame finds none of them there (the cache holds the sweep's end,
+    which the next sweep reaches last), one in the other direction starts on the runs the last
+    one left in the cache. The runs are independent, so the order changes no number.
     """
     X, W, spare, st, m, theta, P, tr, window, rng, counts = _borrowed(
         (X, W, spare, st, m, theta, P, tr, window, rng, counts)
     )
     ll, e, cdf, idx, u, cov, L = _borrowed((ll, e, cdf, idx, u, cov, L))
     fp, ip, coef, out, used = _borrowed((fp, ip, coef, out, used))
-    for s in range(st.shape[0]):
+    S = st.shape[0]
+    for i in range(S):
+        s = S - 1 - i if backward else i
         if runs[s]:
             cur[s], wc[s] = _update_one(
                 z[s], X, cur[s], W, wc[s], spare, st[s], m[s], theta[s], P[s], window[s],

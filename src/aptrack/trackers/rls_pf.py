@@ -315,7 +315,13 @@ class NumpyPF(_PFBase):
 
 
 class NumbaPF(_PFBase):
-    """``rls_pf`` on the compiled kernel, all runs of one frame per call."""
+    """``rls_pf`` on the compiled kernel, all runs of one frame per call.
+
+    An ``update(z)`` is held until something reads the filter (``predict``, ``mean``,
+    ``extrapolate``, ``info``, the next ``update``): a ``predict`` then runs the update and the
+    prediction in one kernel pass per run (:meth:`update_predict`), one sweep of the runs'
+    particles per frame instead of two. The numbers are those of the two calls (a test checks).
+    """
 
     def __init__(self, h: float, seeds: list, opts: dict[str, Any]):
         from .. import fastpf
@@ -326,12 +332,26 @@ class NumbaPF(_PFBase):
         rng = np.stack([[fastpf.sfc64_state(g) for g in gens[1:]] for gens in self.streams])
         self.state = fastpf.State(self.runs, self.N, self.ident.theta, self.ident.rls.P[0], rng)
         self._first = np.zeros(self.runs, dtype=bool)
+        self._pending: NDArray[np.float64] | None = None  # an update not run yet
+        active = bool(self.ident.active)
+        self._a_bounds = np.array(self.ident.a_bounds if active and self.ident.a_bounds is not
+                                  None else [], dtype=float)
+        self._b_bounds = np.array(self.ident.b_bounds if active and self.ident.b_bounds is not
+                                  None else [], dtype=float)
+
+    def _flush(self) -> None:
+        """Run the held update, if any."""
+        if self._pending is not None:
+            z, self._pending = self._pending, None
+            self.state.update(self.live, z, self.fp, self.ip)
 
     def info(self) -> dict[str, Any]:
         """Diagnostics per run: resampling events, underflow fallbacks, rescues, re-inits."""
+        self._flush()
         return _counters(self.state.counts)
 
     def _handover(self, new: NDArray[np.bool_], z: NDArray[np.float64]) -> None:
+        self._flush()
         st = self.state
         x = self._prior_particles(new, z)
         for s in np.flatnonzero(new):
@@ -344,13 +364,22 @@ class NumbaPF(_PFBase):
 
     def _predict(self) -> None:
         # One kernel call: NaN for the runs not handed over, the (a, b) used by the others.
+        if self._pending is not None:
+            z, self._pending = self._pending, None
+            self.state.update_predict(
+                self.live, z, self.fp, self.ip, self._k.PHI_COEFFICIENTS, self.prediction,
+                self._used,
+            )
+            return
         self.state.predict(
             self.live, self._first, self.fp, self.ip, self._k.PHI_COEFFICIENTS,
             self.prediction, self._used,
         )
 
     def _update(self, z: NDArray[np.float64]) -> None:
-        self.state.update(self.live, np.ascontiguousarray(z), self.fp, self.ip)
+        self._flush()
+        # A copy: the caller may reuse its array before the update runs.
+        self._pending = np.array(z, dtype=float, order="C")
 
     def update_predict(self, z: ArrayLike) -> NDArray[np.float64]:
         """update(z) then predict(), in one kernel pass per run; returns the prediction.
@@ -359,6 +388,7 @@ class NumbaPF(_PFBase):
         the mean and extrapolate, depends only on the posterior, which the prediction leaves
         alone), at one sweep of the runs' particles per frame instead of two.
         """
+        self._flush()
         z = self._receive(z)
         self.state.update_predict(
             self.live, np.ascontiguousarray(z), self.fp, self.ip, self._k.PHI_COEFFICIENTS,
@@ -367,25 +397,18 @@ class NumbaPF(_PFBase):
         return self.prediction.copy()
 
     def _mean(self) -> NDArray[np.float64]:
+        self._flush()
         if self._all_live:  # the usual frame: one numpy call fewer
             return self.state.m.copy()
         return np.where(self.live[:, None], self.state.m, np.nan)
 
     def _extrapolate(self, dt: float) -> NDArray[np.float64]:
-        a, b = _bounded_params(self.state.theta, self.state.P, self.ident)
-        return linear_extrapolate(self._mean(), a, b, dt, self._k.discretize)
-
-
-def _bounded_params(theta: NDArray, P: NDArray, ident) -> tuple[NDArray, NDArray]:
-    """The kernel's (a, b) in use, bounded as :meth:`.identification.Identifier.params`."""
-    a, b = theta[:, 0], theta[:, 1]
-    if ident.active and ident.a_bounds is not None:
-        clipped = np.clip(a, *ident.a_bounds)
-        b = b + P[:, 0, 1] / P[:, 0, 0] * (clipped - a)
-        a = clipped
-    if ident.active and ident.b_bounds is not None:
-        b = np.clip(b, *ident.b_bounds)
-    return a, b
+        # Compiled (fastpf.bounded_params, fastpf.extrapolate): the closed loop's every frame.
+        mean = self._mean()
+        a, b = self._k.bounded_params(
+            self.state.theta, self.state.P, self._a_bounds, self._b_bounds
+        )
+        return self._k.extrapolate(mean, a, b, dt)
 
 
 def _kernel_options(ident, opts: dict[str, Any], h: float) -> tuple[NDArray, NDArray]:
