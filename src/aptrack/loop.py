@@ -74,6 +74,8 @@ many runs are batched with it, and a single run is run 0 of a batch. With a movi
 
 from __future__ import annotations
 
+import gc
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -458,6 +460,23 @@ def _camera_one_axis(p, truth_k, noise_k, fov, visible_k, measured_k) -> None:
 
 
 @njit(cache=True, error_model="numpy")
+def _camera_two_axes(p, truth_k, noise_k, fov, visible_k, measured_k) -> None:
+    """Both axes' frame of the camera (rows azimuth, elevation per run), compiled.
+
+    numpy's operations per element: visible where hypot(dA cos E_p, dE) <= fov (E_p the
+    boresight's elevation), measured there p + offset + noise on both axes, elsewhere NaN.
+    """
+    for i in range(visible_k.shape[0]):
+        ra, re = 2 * i, 2 * i + 1
+        off_a = truth_k[ra] - p[ra]
+        off_e = truth_k[re] - p[re]
+        seen = math.hypot(off_a * math.cos(p[re]), off_e) <= fov
+        visible_k[i] = seen
+        measured_k[ra] = (p[ra] + off_a) + noise_k[ra] if seen else np.nan
+        measured_k[re] = (p[re] + off_e) + noise_k[re] if seen else np.nan
+
+
+@njit(cache=True, error_model="numpy")
 def _held_command(angle, rate, hold, started, c) -> None:
     """The frame's command c: (angle, rate) where known and ``started``, else (hold, 0)."""
     for i in range(c.shape[0]):
@@ -465,6 +484,28 @@ def _held_command(angle, rate, hold, started, c) -> None:
         c[i, 0] = angle[i] if act else hold[i]
         if c.shape[1] == 2:
             c[i, 1] = rate[i] if act else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _over_limit(x: NDArray, c: NDArray, M: NDArray, bound: NDArray) -> NDArray:
+    """The rows i with some |M [x_i, c_i]| > bound: the frames that need clipping, compiled.
+
+    Its sums are not BLAS's, so a row within rounding of a limit may take the other path;
+    both paths agree to rounding there (:func:`_servo_step`).
+    """
+    nx = x.shape[1]
+    over = np.zeros(x.shape[0], dtype=np.bool_)
+    for i in range(x.shape[0]):
+        for r in range(M.shape[0]):
+            v = 0.0
+            for j in range(nx):
+                v += x[i, j] * M[r, j]
+            for j in range(c.shape[1]):
+                v += c[i, j] * M[r, nx + j]
+            if abs(v) > bound[r]:
+                over[i] = True
+                break
+    return over
 
 
 @njit(cache=True, error_model="numpy")
@@ -550,11 +591,9 @@ def _servo_step(
     _affine_rows(d.A, x, d.B, c, x_next)
     if check is None:
         return x_next
-    M, bound = check
-    # A BLAS product is fine here: it only chooses the path, and both paths agree to rounding.
-    over = np.abs(np.concatenate((x, c), axis=1) @ M.T) > bound
+    over = _over_limit(x, c, *check)
     if over.any():
-        rows = np.flatnonzero(over.any(axis=1))
+        rows = np.flatnonzero(over)
         x_next[rows] = _clipped_substeps(d, x[rows], c[rows], rate_limit, accel_limit)
     return x_next
 
@@ -729,49 +768,54 @@ def simulate(
     command = np.empty((n_frames, N, n_in))
     measured = np.empty((n_frames, N))
     t_tracker = 0.0
-    t0 = time.perf_counter()
-    for k in range(n_frames):
-        p = x[:, 0] if motion is None else x[:, 0] + motion.jitter[k]
-        pointing[k] = p
-        # Camera: the spot's true offset gates; the tracker is fed pointing + measured offset.
-        if A == 2:  # radial offset (dA cos E, dE), E the boresight's elevation
-            off = truth_t[k] - p
-            seen = np.hypot(off[0::2] * np.cos(p[1::2]), off[1::2]) <= fov
-            visible[k] = seen
-            measured[k] = np.where(np.repeat(seen, 2), p + off + noise_t[k], np.nan)
-        else:
-            _camera_one_axis(p, truth_t[k], noise_t[k], fov, visible[k], measured[k])
-        if sensor is not None:  # a blackout hides the spot
-            off = truth_t[k] - p
-            seen = sensor.fine_seen(k, visible[k])
-            visible[k] = seen
-            measured[k] = np.where(np.repeat(seen, A), p + off + noise_t[k], np.nan)
-        # Command for the frame [t_k, t_(k+1)).
-        if oracle:
-            angle, rate = o_angle[k], o_rate[k]
-        elif k >= L:
-            t1 = time.perf_counter()
-            if fused is not None:
-                prediction = fused(measured[k - L])
+    # The frame loop allocates a few small arrays per frame, which would start the cyclic
+    # collector every few dozen frames to walk every tracked object; it frees no cycles.
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        t0 = time.perf_counter()
+        for k in range(n_frames):
+            p = x[:, 0] if motion is None else x[:, 0] + motion.jitter[k]
+            pointing[k] = p
+            # Camera: the spot's true offset gates; the tracker is fed pointing + measured offset.
+            if A == 2:  # radial offset (dA cos E, dE), E the boresight's elevation
+                _camera_two_axes(p, truth_t[k], noise_t[k], fov, visible[k], measured[k])
             else:
-                f.update(measured[k - L])
-            if compensate:
-                state = f.extrapolate(dt_command)
-                angle, rate = state[:, 0], state[:, 1]
-            if fused is None:
-                prediction = f.predict()
-            if not compensate:
-                angle, rate = prediction, f.mean[:, 1]
-            t_tracker += time.perf_counter() - t1
-        else:
-            angle = rate = unknown
-        if sensor is not None:  # the two-stage sensor: the coarse camera's loop may drive
-            fed = measured[k - L] if k >= L else None
-            angle, rate = sensor.command(k, p, off, fed, angle, rate)
-        c = command[k]
-        _held_command(angle, rate, hold, k >= start_frame, c)
-        x = _servo_step(d, check, x, c, rate_limit, accel_limit)
-    total = time.perf_counter() - t0
+                _camera_one_axis(p, truth_t[k], noise_t[k], fov, visible[k], measured[k])
+            if sensor is not None:  # a blackout hides the spot
+                off = truth_t[k] - p
+                seen = sensor.fine_seen(k, visible[k])
+                visible[k] = seen
+                measured[k] = np.where(np.repeat(seen, A), p + off + noise_t[k], np.nan)
+            # Command for the frame [t_k, t_(k+1)).
+            if oracle:
+                angle, rate = o_angle[k], o_rate[k]
+            elif k >= L:
+                t1 = time.perf_counter()
+                if fused is not None:
+                    prediction = fused(measured[k - L])
+                else:
+                    f.update(measured[k - L])
+                if compensate:
+                    state = f.extrapolate(dt_command)
+                    angle, rate = state[:, 0], state[:, 1]
+                if fused is None:
+                    prediction = f.predict()
+                if not compensate:
+                    angle, rate = prediction, f.mean[:, 1]
+                t_tracker += time.perf_counter() - t1
+            else:
+                angle = rate = unknown
+            if sensor is not None:  # the two-stage sensor: the coarse camera's loop may drive
+                fed = measured[k - L] if k >= L else None
+                angle, rate = sensor.command(k, p, off, fed, angle, rate)
+            c = command[k]
+            _held_command(angle, rate, hold, k >= start_frame, c)
+            x = _servo_step(d, check, x, c, rate_limit, accel_limit)
+        total = time.perf_counter() - t0
+    finally:
+        if collecting:
+            gc.enable()
     if motion is not None:  # back from the servo's frame to the line of sight in inertial space
         pointing += motion.frame
         truth_t = np.ascontiguousarray(Y_true.reshape(N, n_frames).T)
