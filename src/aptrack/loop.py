@@ -491,20 +491,21 @@ def _over_limit(x: NDArray, c: NDArray, M: NDArray, bound: NDArray) -> NDArray:
     """The rows i with some |M [x_i, c_i]| > bound: the frames that need clipping, compiled.
 
     Its sums are not BLAS's, so a row within rounding of a limit may take the other path;
-    both paths agree to rounding there (:func:`_servo_step`).
+    both paths agree to rounding there (:func:`_servo_step`). The inner loop runs over the
+    rows, so that it vectorises.
     """
-    nx = x.shape[1]
-    over = np.zeros(x.shape[0], dtype=np.bool_)
-    for i in range(x.shape[0]):
-        for r in range(M.shape[0]):
-            v = 0.0
-            for j in range(nx):
-                v += x[i, j] * M[r, j]
-            for j in range(c.shape[1]):
-                v += c[i, j] * M[r, nx + j]
-            if abs(v) > bound[r]:
-                over[i] = True
-                break
+    n = x.shape[0]
+    over = np.zeros(n, dtype=np.bool_)
+    two = c.shape[1] == 2
+    for r in range(M.shape[0]):
+        m0, m1, m2 = M[r, 0], M[r, 1], M[r, 2]
+        m3 = M[r, 3] if two else 0.0
+        lim = bound[r]
+        for i in range(n):
+            v = x[i, 0] * m0 + x[i, 1] * m1 + c[i, 0] * m2
+            if two:
+                v += c[i, 1] * m3
+            over[i] |= abs(v) > lim
     return over
 
 
