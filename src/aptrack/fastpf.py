@@ -470,15 +470,15 @@ def extrapolate(mean: np.ndarray, a: np.ndarray, b: np.ndarray, dt: float) -> np
     |a dt| is below the series threshold (the bounded a always is at these frame rates), numpy's
     operations otherwise; e^(a dt) is numpy's, as in :func:`discretize`.
     """
-    from .trackers.base import linear_extrapolate
-
-    if np.isfinite(dt) and dt > 0 and mean.ndim == 2 and a.ndim == 1 and b.shape == a.shape:
+    if math.isfinite(dt) and dt > 0 and mean.ndim == 2 and a.ndim == 1 and b.shape == a.shape:
         z = a * dt
         out = np.empty((z.shape[0], 3))
         if _carry_series(
             z, np.exp(z), b, dt, dt**2, dt**3, PHI_COEFFICIENTS, np.ascontiguousarray(mean), out
         ):
             return out
+    from .trackers.base import linear_extrapolate
+
     return linear_extrapolate(mean, a, b, dt, discretize)
 
 
