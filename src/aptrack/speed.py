@@ -5,6 +5,10 @@ A fine-tracking loop must finish a step before the next frame: the real-time fac
 period, 1 / h steps per second, must be well below 1. The report measures it when it is built
 (it is a property of the machine, so it is never written under data/); ``make bench``
 (benchmarks/bench_trackers.py) measures the same and more, against filterpy's KalmanFilter.
+
+The clock is this process's CPU time (``time.process_time``): the report is built by parallel
+jobs on a shared machine, where the wall clock would also count the time a job waits for a
+core, which is the machine's load, not the tracker's cost.
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ import numpy as np
 from . import trackers
 
 _WORK = 20_000_000  # particle-steps per timing, at most (about 0.2 s)
+#: The clock of every figure here (module docstring).
+clock = time.process_time
 
 
 def step_cost(
@@ -42,9 +48,9 @@ def step_cost(
     trackers.track(z[:, :20], h, method, seed=seed, engine=engine, **params)
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         trackers.track(z, h, method, seed=seed, engine=engine, **params)
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return float(np.median(times)) / (steps * runs)
 
 
@@ -134,9 +140,9 @@ def trajectory_costs(
         lo = int(min(max(centre - k // 2, 0), T - k))
         part = np.ascontiguousarray(z[:runs, :, lo : lo + k])
         trackers.track(part[..., :20], h, method, seed=0, **params)  # compiled before timing
-        t0 = time.perf_counter()
+        t0 = clock()
         trackers.track(part, h, method, seed=0, **params)
-        dt = time.perf_counter() - t0
+        dt = clock() - t0
         series_steps = part.shape[0] * part.shape[1] * k
         rows.append(
             {
