@@ -362,14 +362,15 @@ print(time.process_time())
 
 #: Goal of the batched Kalman-family trackers, us per run-step over 100 runs.
 BATCHED_GOAL_US = 5.0
-#: Particle-steps per timing of a numpy particle filter in (h), at most (a few seconds each).
-PF_WORK = 10_000_000
+#: Particle-steps per batched timing of a numpy particle filter in (h) (about 3 s each), on
+#: runs of an eighth of the steps.
+PF_WORK = 4_000_000
 
 
 def baseline_costs(repeats: int, runs: int) -> dict:
     """(h): us per step of every non-PF estimator on one series and batched, beside filterpy's.
 
-    A numpy particle filter (joint_pf, ~150 ns per particle-step) is timed on fewer steps and
+    A numpy particle filter (joint_pf, ~600 us per step at N = 1000) is timed on fewer steps and
     runs, about ``PF_WORK`` particle-steps: the full batch would take minutes per repeat.
     """
     from aptrack import baselines
@@ -380,7 +381,7 @@ def baseline_costs(repeats: int, runs: int) -> dict:
         if method == "rls_pf":
             continue
         n = int(trackers.DEFAULTS["n_particles"]) if method == "joint_pf" else 1
-        steps = int(min(z.shape[1], max(50, PF_WORK // n)))
+        steps = int(min(z.shape[1], max(50, PF_WORK // (8 * n))))
         rows = int(min(runs, max(1, PF_WORK // (n * steps))))
         zs = z[:rows, :steps]
         trackers.track(z[:2, :50], h, method)  # first call: imports, caches
@@ -418,6 +419,8 @@ def main(argv: list[str] | None = None) -> dict:
         now = time.perf_counter()
         sections[key] = now - mark[0]
         mark[0] = now
+        # Progress as it goes, so that a run stopped by a time limit shows where it was.
+        print(f"[{key} done in {sections[key]:.0f} s]", file=sys.stderr, flush=True)
 
     # Warm up: compile (or load) the kernels before anything is timed (the whole-series one, the
     # stepping ones and the closed loop's, each compiled on first use after a source edit).
