@@ -491,7 +491,7 @@ def _over_limit(x: NDArray, c: NDArray, M: NDArray, bound: NDArray) -> NDArray:
     """The rows i with some |M [x_i, c_i]| > bound: the frames that need clipping, compiled.
 
     Its sums are not BLAS's, so a row within rounding of a limit may take the other path;
-    both paths agree to rounding there (:func:`_servo_step`). The inner loop runs over the
+    both paths agree to rounding there (:func:`_command_frame`). The inner loop runs over the
     rows, so that it vectorises.
     """
     n = x.shape[0]
@@ -525,6 +525,25 @@ def _affine_rows(A: NDArray, x: NDArray, B: NDArray, c: NDArray, out: NDArray) -
             for j in range(1, B.shape[1]):
                 q = q + c[i, j] * B[r, j]
             out[i, r] = p + q
+
+
+@njit(cache=True, error_model="numpy")
+def _command_frame(angle, rate, hold, started, c, A, x, B, x_next, M, bound, over) -> bool:
+    """:func:`_held_command`, :func:`_affine_rows` and :func:`_over_limit` in one call.
+
+    One frame of the servo for rows x (N, 2) under the held commands c (N, inputs), unclipped:
+    x_next = x A^T + c B^T. With limits, the rows whose drive command would leave a limit at
+    some sub-step (:func:`_limit_check`) go to ``over`` (an empty ``M``: no limit), for the
+    caller to re-run sub-step by sub-step with clipping; returns whether any does. Why one
+    call: after the tracker's sweep each call into compiled code costs several us of cold
+    dispatch, and the frame needs all three.
+    """
+    _held_command(angle, rate, hold, started, c)
+    _affine_rows(A, x, B, c, x_next)
+    if M.shape[0] == 0:
+        return False
+    over[:] = _over_limit(x, c, M, bound)
+    return over.any()
 
 
 def _clipped_substeps(
@@ -573,30 +592,6 @@ def _limit_check(
     if not rows:
         return None
     return np.array(rows), np.array(bounds)
-
-
-def _servo_step(
-    d: ServoDesign,
-    check: tuple[NDArray, NDArray] | None,
-    x: NDArray,
-    c: NDArray,
-    rate_limit: float,
-    accel_limit: float,
-) -> NDArray:
-    """One frame of the servo for rows x (N, 2) under held commands c (N, inputs).
-
-    Unclipped: x A^T + c B^T. With limits, rows whose drive command would leave a limit at some
-    sub-step (:func:`_limit_check`) are re-run sub-step by sub-step with clipping.
-    """
-    x_next = np.empty((x.shape[0], d.A.shape[0]))
-    _affine_rows(d.A, x, d.B, c, x_next)
-    if check is None:
-        return x_next
-    over = _over_limit(x, c, *check)
-    if over.any():
-        rows = np.flatnonzero(over)
-        x_next[rows] = _clipped_substeps(d, x[rows], c[rows], rate_limit, accel_limit)
-    return x_next
 
 
 def _oracle_commands(truth: NDArray, h: float) -> tuple[NDArray, NDArray]:
@@ -768,6 +763,10 @@ def simulate(
     visible = np.empty((n_frames, R), dtype=bool)
     command = np.empty((n_frames, N, n_in))
     measured = np.empty((n_frames, N))
+    # The servo's frame (_command_frame): the limit check's rows (none: no limit) and buffers.
+    M_check, bound_check = check if check is not None else (np.empty((0, 2 + n_in)), np.empty(0))
+    x_next = np.empty_like(x)
+    over = np.zeros(N, dtype=bool)
     t_tracker = 0.0
     # The frame loop allocates a few small arrays per frame, which would start the cyclic
     # collector every few dozen frames to walk every tracked object; it frees no cycles.
@@ -776,8 +775,8 @@ def simulate(
     try:
         t0 = time.perf_counter()
         for k in range(n_frames):
-            p = x[:, 0] if motion is None else x[:, 0] + motion.jitter[k]
-            pointing[k] = p
+            pointing[k] = x[:, 0] if motion is None else x[:, 0] + motion.jitter[k]
+            p = pointing[k]  # not a view of x, whose buffer the servo reuses
             # Camera: the spot's true offset gates; the tracker is fed pointing + measured offset.
             if A == 2:  # radial offset (dA cos E, dE), E the boresight's elevation
                 _camera_two_axes(p, truth_t[k], noise_t[k], fov, visible[k], measured[k])
@@ -811,8 +810,11 @@ def simulate(
                 fed = measured[k - L] if k >= L else None
                 angle, rate = sensor.command(k, p, off, fed, angle, rate)
             c = command[k]
-            _held_command(angle, rate, hold, k >= start_frame, c)
-            x = _servo_step(d, check, x, c, rate_limit, accel_limit)
+            if _command_frame(angle, rate, hold, k >= start_frame, c, d.A, x, d.B, x_next,
+                              M_check, bound_check, over):
+                rows = np.flatnonzero(over)
+                x_next[rows] = _clipped_substeps(d, x[rows], c[rows], rate_limit, accel_limit)
+            x, x_next = x_next, x
         total = time.perf_counter() - t0
     finally:
         if collecting:
