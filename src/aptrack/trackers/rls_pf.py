@@ -404,7 +404,9 @@ class NumbaPF(_PFBase):
 
     def _extrapolate(self, dt: float) -> NDArray[np.float64]:
         # Compiled (fastpf.bounded_params, fastpf.extrapolate): the closed loop's every frame.
-        mean = self._mean()
+        # Read in place when every run is live (the usual frame): it is left unchanged.
+        self._flush()
+        mean = self.state.m if self._all_live else self._mean()
         a, b = self._k.bounded_params(
             self.state.theta, self.state.P, self._a_bounds, self._b_bounds
         )
