@@ -74,6 +74,8 @@ many runs are batched with it, and a single run is run 0 of a batch. With a movi
 
 from __future__ import annotations
 
+import gc
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -458,6 +460,23 @@ def _camera_one_axis(p, truth_k, noise_k, fov, visible_k, measured_k) -> None:
 
 
 @njit(cache=True, error_model="numpy")
+def _camera_two_axes(p, truth_k, noise_k, fov, visible_k, measured_k) -> None:
+    """Both axes' frame of the camera (rows azimuth, elevation per run), compiled.
+
+    numpy's operations per element: visible where hypot(dA cos E_p, dE) <= fov (E_p the
+    boresight's elevation), measured there p + offset + noise on both axes, elsewhere NaN.
+    """
+    for i in range(visible_k.shape[0]):
+        ra, re = 2 * i, 2 * i + 1
+        off_a = truth_k[ra] - p[ra]
+        off_e = truth_k[re] - p[re]
+        seen = math.hypot(off_a * math.cos(p[re]), off_e) <= fov
+        visible_k[i] = seen
+        measured_k[ra] = (p[ra] + off_a) + noise_k[ra] if seen else np.nan
+        measured_k[re] = (p[re] + off_e) + noise_k[re] if seen else np.nan
+
+
+@njit(cache=True, error_model="numpy")
 def _held_command(angle, rate, hold, started, c) -> None:
     """The frame's command c: (angle, rate) where known and ``started``, else (hold, 0)."""
     for i in range(c.shape[0]):
@@ -465,6 +484,29 @@ def _held_command(angle, rate, hold, started, c) -> None:
         c[i, 0] = angle[i] if act else hold[i]
         if c.shape[1] == 2:
             c[i, 1] = rate[i] if act else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _over_limit(x: NDArray, c: NDArray, M: NDArray, bound: NDArray) -> NDArray:
+    """The rows i with some |M [x_i, c_i]| > bound: the frames that need clipping, compiled.
+
+    Its sums are not BLAS's, so a row within rounding of a limit may take the other path;
+    both paths agree to rounding there (:func:`_command_frame`). The inner loop runs over the
+    rows, so that it vectorises.
+    """
+    n = x.shape[0]
+    over = np.zeros(n, dtype=np.bool_)
+    two = c.shape[1] == 2
+    for r in range(M.shape[0]):
+        m0, m1, m2 = M[r, 0], M[r, 1], M[r, 2]
+        m3 = M[r, 3] if two else 0.0
+        lim = bound[r]
+        for i in range(n):
+            v = x[i, 0] * m0 + x[i, 1] * m1 + c[i, 0] * m2
+            if two:
+                v += c[i, 1] * m3
+            over[i] |= abs(v) > lim
+    return over
 
 
 @njit(cache=True, error_model="numpy")
@@ -483,6 +525,25 @@ def _affine_rows(A: NDArray, x: NDArray, B: NDArray, c: NDArray, out: NDArray) -
             for j in range(1, B.shape[1]):
                 q = q + c[i, j] * B[r, j]
             out[i, r] = p + q
+
+
+@njit(cache=True, error_model="numpy")
+def _command_frame(angle, rate, hold, started, c, A, x, B, x_next, M, bound, over) -> bool:
+    """:func:`_held_command`, :func:`_affine_rows` and :func:`_over_limit` in one call.
+
+    One frame of the servo for rows x (N, 2) under the held commands c (N, inputs), unclipped:
+    x_next = x A^T + c B^T. With limits, the rows whose drive command would leave a limit at
+    some sub-step (:func:`_limit_check`) go to ``over`` (an empty ``M``: no limit), for the
+    caller to re-run sub-step by sub-step with clipping; returns whether any does. Why one
+    call: after the tracker's sweep each call into compiled code costs several us of cold
+    dispatch, and the frame needs all three.
+    """
+    _held_command(angle, rate, hold, started, c)
+    _affine_rows(A, x, B, c, x_next)
+    if M.shape[0] == 0:
+        return False
+    over[:] = _over_limit(x, c, M, bound)
+    return over.any()
 
 
 def _clipped_substeps(
@@ -531,32 +592,6 @@ def _limit_check(
     if not rows:
         return None
     return np.array(rows), np.array(bounds)
-
-
-def _servo_step(
-    d: ServoDesign,
-    check: tuple[NDArray, NDArray] | None,
-    x: NDArray,
-    c: NDArray,
-    rate_limit: float,
-    accel_limit: float,
-) -> NDArray:
-    """One frame of the servo for rows x (N, 2) under held commands c (N, inputs).
-
-    Unclipped: x A^T + c B^T. With limits, rows whose drive command would leave a limit at some
-    sub-step (:func:`_limit_check`) are re-run sub-step by sub-step with clipping.
-    """
-    x_next = np.empty((x.shape[0], d.A.shape[0]))
-    _affine_rows(d.A, x, d.B, c, x_next)
-    if check is None:
-        return x_next
-    M, bound = check
-    # A BLAS product is fine here: it only chooses the path, and both paths agree to rounding.
-    over = np.abs(np.concatenate((x, c), axis=1) @ M.T) > bound
-    if over.any():
-        rows = np.flatnonzero(over.any(axis=1))
-        x_next[rows] = _clipped_substeps(d, x[rows], c[rows], rate_limit, accel_limit)
-    return x_next
 
 
 def _oracle_commands(truth: NDArray, h: float) -> tuple[NDArray, NDArray]:
@@ -730,50 +765,62 @@ def simulate(
     visible = np.empty((n_frames, R), dtype=bool)
     command = np.empty((n_frames, N, n_in))
     measured = np.empty((n_frames, N))
+    # The servo's frame (_command_frame): the limit check's rows (none: no limit) and buffers.
+    M_check, bound_check = check if check is not None else (np.empty((0, 2 + n_in)), np.empty(0))
+    x_next = np.empty_like(x)
+    over = np.zeros(N, dtype=bool)
     t_tracker = 0.0
-    t0 = time.perf_counter()
-    for k in range(n_frames):
-        p = x[:, 0] if motion is None else x[:, 0] + motion.jitter[k]
-        pointing[k] = p
-        # Camera: the spot's true offset gates; the tracker is fed pointing + measured offset.
-        if A == 2:  # radial offset (dA cos E, dE), E the boresight's elevation
-            off = truth_t[k] - p
-            seen = np.hypot(off[0::2] * np.cos(p[1::2]), off[1::2]) <= fov
-            visible[k] = seen
-            measured[k] = np.where(np.repeat(seen, 2), p + off + noise_t[k], np.nan)
-        else:
-            _camera_one_axis(p, truth_t[k], noise_t[k], fov, visible[k], measured[k])
-        if sensor is not None:  # a blackout hides the spot
-            off = truth_t[k] - p
-            seen = sensor.fine_seen(k, visible[k])
-            visible[k] = seen
-            measured[k] = np.where(np.repeat(seen, A), p + off + noise_t[k], np.nan)
-        # Command for the frame [t_k, t_(k+1)).
-        if oracle:
-            angle, rate = o_angle[k], o_rate[k]
-        elif k >= L:
-            t1 = time.perf_counter()
-            if fused is not None:
-                prediction = fused(measured[k - L])
+    # The frame loop allocates a few small arrays per frame, which would start the cyclic
+    # collector every few dozen frames to walk every tracked object; it frees no cycles.
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        t0 = time.perf_counter()
+        for k in range(n_frames):
+            pointing[k] = x[:, 0] if motion is None else x[:, 0] + motion.jitter[k]
+            p = pointing[k]  # not a view of x, whose buffer the servo reuses
+            # Camera: the spot's true offset gates; the tracker is fed pointing + measured offset.
+            if A == 2:  # radial offset (dA cos E, dE), E the boresight's elevation
+                _camera_two_axes(p, truth_t[k], noise_t[k], fov, visible[k], measured[k])
             else:
-                f.update(measured[k - L])
-            if compensate:
-                state = f.extrapolate(dt_command)
-                angle, rate = state[:, 0], state[:, 1]
-            if fused is None:
-                prediction = f.predict()
-            if not compensate:
-                angle, rate = prediction, f.mean[:, 1]
-            t_tracker += time.perf_counter() - t1
-        else:
-            angle = rate = unknown
-        if sensor is not None:  # the two-stage sensor: the coarse camera's loop may drive
-            fed = measured[k - L] if k >= L else None
-            angle, rate = sensor.command(k, p, off, fed, angle, rate)
-        c = command[k]
-        _held_command(angle, rate, hold, k >= start_frame, c)
-        x = _servo_step(d, check, x, c, rate_limit, accel_limit)
-    total = time.perf_counter() - t0
+                _camera_one_axis(p, truth_t[k], noise_t[k], fov, visible[k], measured[k])
+            if sensor is not None:  # a blackout hides the spot
+                off = truth_t[k] - p
+                seen = sensor.fine_seen(k, visible[k])
+                visible[k] = seen
+                measured[k] = np.where(np.repeat(seen, A), p + off + noise_t[k], np.nan)
+            # Command for the frame [t_k, t_(k+1)).
+            if oracle:
+                angle, rate = o_angle[k], o_rate[k]
+            elif k >= L:
+                t1 = time.perf_counter()
+                if fused is not None:
+                    prediction = fused(measured[k - L])
+                else:
+                    f.update(measured[k - L])
+                if compensate:
+                    state = f.extrapolate(dt_command)
+                    angle, rate = state[:, 0], state[:, 1]
+                if fused is None:
+                    prediction = f.predict()
+                if not compensate:
+                    angle, rate = prediction, f.mean[:, 1]
+                t_tracker += time.perf_counter() - t1
+            else:
+                angle = rate = unknown
+            if sensor is not None:  # the two-stage sensor: the coarse camera's loop may drive
+                fed = measured[k - L] if k >= L else None
+                angle, rate = sensor.command(k, p, off, fed, angle, rate)
+            c = command[k]
+            if _command_frame(angle, rate, hold, k >= start_frame, c, d.A, x, d.B, x_next,
+                              M_check, bound_check, over):
+                rows = np.flatnonzero(over)
+                x_next[rows] = _clipped_substeps(d, x[rows], c[rows], rate_limit, accel_limit)
+            x, x_next = x_next, x
+        total = time.perf_counter() - t0
+    finally:
+        if collecting:
+            gc.enable()
     if motion is not None:  # back from the servo's frame to the line of sight in inertial space
         pointing += motion.frame
         truth_t = np.ascontiguousarray(Y_true.reshape(N, n_frames).T)
