@@ -370,6 +370,8 @@ class NumbaPF(_PFBase):
 
     def _restart(self, runs: NDArray[np.bool_]) -> None:
         # The hand-over sets the particles; the weights (kept with their sum) start uniform.
+        # A held update belongs to the state before the restart: it runs first.
+        self._flush()
         st = self.state
         for s in np.flatnonzero(runs):
             st.W[st.wc[s]] = 1.0 / self.N
