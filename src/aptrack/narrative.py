@@ -368,6 +368,15 @@ def tab1(ctx: Context) -> list:
                 f"{ctx.runs} runs): paper vs ours",
             )
         )
+    if ctx.cfg.get("airborne"):
+        # What a link engineer reads beside Tab. 1: the same trackers' pointing error as the
+        # time the received power stays within 3 dB of its peak (the airborne study's figure).
+        out.append(Figure(
+            "**What the pointing error costs the link,** beside Tab. 1: each tracker's time "
+            "beyond 3 dB of the peak received power and its longest outage, the base still and "
+            "moving (*The airborne terminal* below).",
+            path="figures/airborne_link.png",
+        ))
     return out
 
 
@@ -1027,7 +1036,8 @@ SECTIONS: list[Section] = [
     Section("summary", "Summary", summary,
             sources=("data/main/ratios.csv", "data/closed/ratios.csv")),
     Section("tab1", "Tab. 1: the paper's numbers beside ours", tab1,
-            sources=("data/tab1.csv", "data/main/ratios.csv", "data/closed/ratios.csv")),
+            sources=("data/tab1.csv", "data/main/ratios.csv", "data/closed/ratios.csv",
+                     "data/airborne/main/")),
     Section("fig4", "Tracking error (Fig. 4)", fig4,
             sources=("data/closed/fig4.npz", "data/fig4.npz")),
     Section("claims", "The paper's claims", claims,
