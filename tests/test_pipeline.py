@@ -452,7 +452,10 @@ def test_snakemakes_own_configfile_merges_over_the_default(tmp_path, default_con
     res = smk("--configfile", str(same), "-n")
     assert res.returncode == 0, res.stderr
     planned = set(re.findall(r"^rule (\w+):", res.stdout, flags=re.M)) - {"all"}
-    assert planned == EVERYTHING | {"compile"}  # a fresh directory: the kernels' warm-up too
+    # A fresh directory: the kernels' warm-up too; and the default's trajectories' closed loop
+    # and its recorded flight's second interpolation, which the tiny config leaves out.
+    default_only = {"trajectory_closed", "trajectory_closed_metrics", "trajectory_interpolation"}
+    assert planned == EVERYTHING | {"compile"} | default_only
     # A partial file changes only what it names; the jobs get both files, merged in order.
     partial = tmp_path / "partial.yaml"
     partial.write_text("monte_carlo: {runs: 10}\n")

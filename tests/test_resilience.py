@@ -124,7 +124,8 @@ def assert_same_tree(a: Path, b: Path, part: str) -> None:
 
 def damaged_files(workdir: Path) -> list[str]:
     """Files under data/ that are not whole: an archive that does not load, a CSV that does
-    not parse into a header and rows of its width, a temporary or unknown file."""
+    not parse into a header and rows of its width, a JSON file that does not parse, a temporary
+    or unknown file."""
     bad = []
     for path in sorted((workdir / "data").rglob("*")):
         if not path.is_file() or "paper" in path.relative_to(workdir / "data").parts[:1]:
@@ -142,10 +143,17 @@ def damaged_files(workdir: Path) -> list[str]:
             except Exception as err:  # any failure to read is the finding
                 bad.append(f"{name}: {type(err).__name__}: {err}")
         elif path.suffix == ".csv":
-            with open(path, newline="") as fh:
-                rows = list(csv.reader(fh))
-            if len(rows) < 2 or any(len(r) != len(rows[0]) for r in rows):
+            text = path.read_text()
+            rows = list(csv.reader(text.splitlines()))
+            # A table may be empty (a header alone: no trajectory runs the closed loop, say);
+            # a cut-off one ends mid-line or has rows of the wrong width.
+            if not text.endswith("\n") or not rows or any(len(r) != len(rows[0]) for r in rows):
                 bad.append(f"{name}: truncated or ragged CSV")
+        elif path.suffix == ".json":
+            try:
+                json.loads(path.read_text())
+            except ValueError as err:  # a cut-off file does not parse
+                bad.append(f"{name}: {err}")
         else:
             bad.append(f"{name}: unexpected file")
     return bad
