@@ -270,7 +270,7 @@ identification:  # the identification study (aptrack.idstudy, one job): eq. (10)
   variants:  # the trackers on every path: a name of the variants section ({} = as defined there) or a new variant; the default runs the paper's pair, Singer's and the current statistical model, the bias-compensated identification and the joint particles, config/large.yaml every variant
     kalman: {}  # the paper's baseline, constant acceleration
     singer: {}  # Singer's model with its default tau: the fixed (a, 0)
-    cs: {}  # the current statistical model: an adaptive-mean baseline the issue names beside CA and Singer
+    cs: {}  # the current statistical model: an adaptive-mean baseline, the third classical manoeuvre model beside CA and Singer
     rls_pf: {}  # the paper's method as the release runs it (prior, guard, bounds, gate)
     rls_kf_bc: {method: rls_kf, identify_stride: 50, forgetting: 0.998, estimator: bias_compensated}  # rows on samples 1 s apart (the ceiling at 0.31 1/s) with the noise's moments removed: unbiased in expectation; a memory of 500 rows (10 s) spans the 5 s stencil twice
     joint_pf: {method: joint_pf, n_particles: 500}  # state and (a, b) in one particle filter (Liu and West's kernel): identification without a regression, so without its bias; half the PF's particles, for the default's time budget (config/large.yaml runs 2000)

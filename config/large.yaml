@@ -107,7 +107,7 @@ loop:
       - {loop.latency_frames: 3}  # a slower camera readout
     startup:
       - {loop.startup_s: 1.0}  # a longer software start-up
-    initial_offset:  # the coarse-to-fine hand-over error (issue 13's start-up, beside the start-up latency)
+    initial_offset:  # the coarse-to-fine hand-over error (the start-up's initial offset, beside the start-up latency)
       - {loop.initial_offset: 0.0}  # handed over on the target: the start-up latency alone
       - {loop.initial_offset: 2.5e-3}  # near the 3 mrad zone's edge on each axis (3.5 mrad radial): out of lock at the start
     camera_fov:
