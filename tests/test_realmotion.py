@@ -269,7 +269,8 @@ def test_an_hour_runs_with_memory_flat_in_its_length(method):
 
     The compiled PF is traced over the whole hour against a tenth of it. The Kalman family
     steps in Python, where tracemalloc's per-allocation cost makes a traced hour take minutes:
-    it is traced over 18 000 frames against 4 500, and the hour is run untraced.
+    it is traced over 18 000 frames against 4 500 (the numpy joint_pf over 6 000 against
+    1 500), and the hour is run untraced.
     """
     hour = tr.load(
         {
@@ -299,7 +300,11 @@ def test_an_hour_runs_with_memory_flat_in_its_length(method):
     # The whole hour through the compiled PF and the Kalman filter: every other tracker steps
     # through the same loop as the Kalman filter (its own state is what the traced lengths
     # below check), at tens of microseconds a frame, minutes for an hour.
-    short, long = (18_000, 180_000) if method == "rls_pf" else (4_500, 18_000)
+    # joint_pf is a numpy particle filter, milliseconds a frame under tracemalloc: a quarter of
+    # the lengths, the same fourfold ratio.
+    short, long = {"rls_pf": (18_000, 180_000), "joint_pf": (1_500, 6_000)}.get(
+        method, (4_500, 18_000)
+    )
     full = z.shape[1] if method in ("rls_pf", "kalman") else long
     start = time.perf_counter()
     if full > long:
