@@ -50,7 +50,14 @@ from numpy.typing import NDArray
 from .. import model, particle
 from . import identification
 from .base import Entry, Filter, InnovationGate, Option, _positive
-from .rls_pf import PF_OPTIONS, _regularise, gaussian_rescue, process_noise, reweigh
+from .rls_pf import (
+    PF_OPTIONS,
+    _regularise,
+    angle_moments,
+    gaussian_rescue,
+    process_noise,
+    reweigh,
+)
 
 JOINT_OPTIONS = (
     Option(
@@ -170,11 +177,7 @@ class JointPF(Filter):
         return theta
 
     def _moments(self, runs: NDArray[np.bool_]) -> None:
-        w = np.exp(self.logw)
-        pred = np.einsum("sn,sn->s", w, self.x[..., 0])
-        spread = np.einsum("sn,sn->s", w, (self.x[..., 0] - pred[:, None]) ** 2)
-        self.prediction = np.where(runs, pred, self.prediction)
-        self.spread = np.where(runs, spread, self.spread)
+        angle_moments(self, runs)
 
     def _restart(self, runs: NDArray[np.bool_]) -> None:
         # The hand-over redraws the whole particle, (a, b) included: here they are state.

@@ -205,12 +205,7 @@ class NumpyPF(_PFBase):
         }
 
     def _moments(self, runs: NDArray[np.bool_]) -> None:
-        # logw is normalised at every point of the loop: the weights are its exponential.
-        w = np.exp(self.logw)
-        pred = np.einsum("sn,sn->s", w, self.x[..., 0])
-        spread = np.einsum("sn,sn->s", w, (self.x[..., 0] - pred[:, None]) ** 2)
-        self.prediction = np.where(runs, pred, self.prediction)
-        self.spread = np.where(runs, spread, self.spread)
+        angle_moments(self, runs)
 
     def _restart(self, runs: NDArray[np.bool_]) -> None:
         self.logw = np.where(runs[:, None], -np.log(self.N), self.logw)
@@ -304,6 +299,20 @@ class NumpyPF(_PFBase):
         for s in np.flatnonzero(runs):
             self.x[s] = gaussian_rescue(self.x[s], w_pred[s], z[s], sigma, self.streams[s][3])
             self.logw[s] = -np.log(self.N)
+
+
+def angle_moments(pf: Filter, runs: NDArray[np.bool_]) -> None:
+    """Set ``pf.prediction`` and ``pf.spread`` of ``runs`` from the particles' angle.
+
+    The weighted mean and variance of ``pf.x[..., 0]`` with weights ``exp(pf.logw)`` (logw is
+    normalised at every point of the loop): how both numpy PFs (this one, joint_pf) read their
+    cloud.
+    """
+    w = np.exp(pf.logw)
+    pred = np.einsum("sn,sn->s", w, pf.x[..., 0])
+    spread = np.einsum("sn,sn->s", w, (pf.x[..., 0] - pred[:, None]) ** 2)
+    pf.prediction = np.where(runs, pred, pf.prediction)
+    pf.spread = np.where(runs, spread, pf.spread)
 
 
 def gaussian_rescue(
