@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from . import airborne, evaluate, experiment, link, loop, metrics
+from . import airborne, evaluate, experiment, link, loop
 from . import config as config_mod
 
 LINK_INDICATORS = ("within_3db", "longest_outage_s")
@@ -91,7 +91,6 @@ def rows(
     extra: Mapping[str, Any] | None = None,
 ) -> tuple[list[dict], list[dict]]:
     """Indicator rows and paired-ratio rows of :func:`run`'s pointing (radial error)."""
-    m = cfg["metrics"]
     t, truth = data["t"], data["truth"]
     axis = "radial"
     ind_rows, ratio_rows = [], []
@@ -104,9 +103,7 @@ def rows(
             for ind in (*evaluate.INDICATORS, *LINK_INDICATORS):
                 x = np.asarray(axes[axis][ind], dtype=float)
                 x = x * evaluate.SCALE[ind] if ind in evaluate.SCALE else x
-                mean, lo, hi = metrics.mean_ci(
-                    x, m["ci_level"], method=m["ci_method"], seed=cfg["seed"], n_boot=m["n_boot"]
-                )
+                mean, lo, hi = evaluate.mean_ci(x, cfg)
                 ind_rows.append(
                     {
                         **(extra or {}),
@@ -232,7 +229,6 @@ def run_handover(
     (:func:`aptrack.evaluate.reacquisition`).
     """
     study = cfg["airborne"]["handover"]
-    m = cfg["metrics"]
     h = float(cfg["scenario"]["h"])
     n = min(data["t"].size, round(float(study["duration_s"]) / h))
     runs = int(study["runs"])
@@ -257,9 +253,7 @@ def run_handover(
                 if name not in ind:
                     continue
                 x = np.asarray(ind[name], dtype=float) * evaluate.SCALE.get(name, 1.0)
-                mean, lo, hi = metrics.mean_ci(
-                    x, m["ci_level"], method=m["ci_method"], seed=cfg["seed"], n_boot=m["n_boot"]
-                )
+                mean, lo, hi = evaluate.mean_ci(x, cfg)
                 out.append(
                     {
                         "case": case,

@@ -87,6 +87,18 @@ def run_indicators(
     return out
 
 
+def mean_ci(x: np.ndarray, cfg: Mapping[str, Any]):
+    """The mean over runs (axis 0) and its interval, at the config's settings.
+
+    :func:`aptrack.metrics.mean_ci` with ``metrics.ci_level``, ``ci_method``, ``n_boot`` and
+    the config's ``seed``: the one call every summary of per-run values makes.
+    """
+    m = cfg["metrics"]
+    return metrics.mean_ci(
+        x, m["ci_level"], method=m["ci_method"], seed=cfg["seed"], n_boot=m["n_boot"]
+    )
+
+
 def summarise(
     per_run: Mapping[str, Mapping[str, Mapping[str, np.ndarray]]],
     cfg: Mapping[str, Any],
@@ -106,15 +118,12 @@ def summarise(
     indicators
         The indicators summarised (keys of :data:`UNITS`): Tab. 1's four by default.
     """
-    m = cfg["metrics"]
     rows = []
     for variant, axes in per_run.items():
         for axis, values in axes.items():
             for ind in indicators:
                 x = values[ind] * SCALE[ind]
-                mean, lo, hi = metrics.mean_ci(
-                    x, m["ci_level"], method=m["ci_method"], seed=cfg["seed"], n_boot=m["n_boot"]
-                )
+                mean, lo, hi = mean_ci(x, cfg)
                 rows.append(
                     {
                         **(extra or {}),

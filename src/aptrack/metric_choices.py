@@ -72,8 +72,7 @@ def rows(
         ind = metrics.indicators(e, t, fov, **evaluate.indicator_options(cfg),
                                  segment_starts=[float(t[0]), *joins])
         per_join = np.asarray(ind["segment_response_time"], dtype=float)[:, 1:]
-        mean, lo, hi = metrics.mean_ci(per_join, m["ci_level"], method=m["ci_method"],
-                                       seed=cfg["seed"], n_boot=m["n_boot"])
+        mean, lo, hi = evaluate.mean_ci(per_join, cfg)
         for j, s in enumerate(joins):
             out.append({
                 "kind": "segment_response", "setting": f"join {j + 1} ({s:g} s)",
