@@ -434,11 +434,11 @@ def _cmd_fig3(args: argparse.Namespace, cfg: dict) -> None:
 
 
 def _write_json(path: str | Path, data: Mapping[str, Any]) -> None:
-    """``data`` as sorted, indented JSON, written atomically (inf and NaN as JSON's extensions)."""
-    import json
+    """``data`` as JSON (:func:`aptrack.store.save_json`), written atomically."""
+    from . import store
 
     with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(data, sort_keys=True, indent=1) + "\n")
+        store.save_json(tmp, data)
 
 
 def _cmd_servo(args: argparse.Namespace, cfg: dict) -> None:

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from . import report
+from . import report, store
 from .report import HTML, table, with_ci
 
 #: What the report's own elements look like: folded parts and figures, in nbconvert's page.
@@ -40,14 +40,6 @@ SERVO_RESPONSE = "figures/servo_response.png"
 IDENTIFIED = "figures/identified_ab.png"
 BIAS = "data/identification_bias.json"
 COST = "report/cost.json"
-
-
-def _read_json(path: str) -> Any:
-    """A JSON file of the pipeline (inf and NaN as Python writes them)."""
-    import json
-
-    return json.loads(Path(path).read_text())
-
 
 STYLE = """<style>
 .aptrack-section summary { cursor: pointer; }
@@ -211,7 +203,7 @@ class Context:
     @cached_property
     def eiv(self) -> dict[str, float]:
         """The raw-sample regression's bias (:func:`aptrack.evaluate.errors_in_variables`)."""
-        return _read_json(BIAS)
+        return store.load_json(BIAS)
 
     @cached_property
     def real_motion(self):
@@ -550,7 +542,7 @@ def tuned(ctx: Context) -> list:
 
 def closed_loop(ctx: Context) -> list:
     """The closed loop: its sweeps, findings, block diagram, servo and every tracker."""
-    servo = _read_json(SERVO)
+    servo = store.load_json(SERVO)
     sweep_rows = report.loop_sweep_rows(ctx.all_summary, ctx.all_ratios, ctx.axis)
     den, num = ctx.cfg["loop"]["sweep_variants"][:2]
     out: list[Any] = [
@@ -871,7 +863,7 @@ def sensitivity(ctx: Context) -> list:
 def cost(ctx: Context) -> list:
     """The cost per step, measured by the pipeline's ``cost`` job (``report/cost.json``)."""
     cfg, h = ctx.cfg, ctx.h
-    measured = _read_json(COST)
+    measured = store.load_json(COST)
     fp = measured["filterpy"]
     folded: list[Any] = [
         table(

@@ -12,12 +12,14 @@ from __future__ import annotations
 import csv
 import glob
 import io
+import json
 import os
 import tempfile
 import zipfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -70,6 +72,16 @@ def read_csv(path: str | Path) -> list[dict[str, str]]:
     """Read a CSV file written by :func:`save_csv` into dict rows (values as strings)."""
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
+
+
+def save_json(path: str | Path, data: Any) -> None:
+    """Write ``data`` as sorted, indented JSON, so that reruns give the same bytes."""
+    Path(path).write_text(json.dumps(data, sort_keys=True, indent=1) + "\n")
+
+
+def load_json(path: str | Path) -> Any:
+    """Read a JSON file written by :func:`save_json`."""
+    return json.loads(Path(path).read_text())
 
 
 @contextmanager
