@@ -865,6 +865,9 @@ rule cost:
         ),
     output:
         "report/cost.json",
+    # Every core: the timings are taken with the machine to themselves (with another job
+    # beside them they read 1.3-4 times higher); on a cluster the profile sets it back to 1.
+    threads: workflow.cores
     params:
         cfg=sections("variants", "trackers", "scenario", "trajectories", "cost"),
     log:

@@ -73,6 +73,7 @@ def test_profile_names_rules_and_resources_that_exist(tmp_path):
     rules = set(res.stdout.split())
     cfg = profile()
     assert set(cfg["set-resources"]) <= rules, set(cfg["set-resources"]) - rules
+    assert set(cfg["set-threads"]) <= rules, set(cfg["set-threads"]) - rules
     known = STANDARD | slurm_resources()
     assert {"slurm_account", "slurm_partition", "cpus_per_task", "runtime"} <= known
     used = set(cfg["default-resources"]) | {

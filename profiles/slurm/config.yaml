@@ -19,6 +19,9 @@ default-resources:
 # Per rule, sized for config/large.yaml (2000 runs a variant, 500 a sweep point, T = 6000 steps):
 # a variant's measurements are about 0.2 GB, its tracks 0.7 GB, and the rules that read every
 # track hold them all.
+# The cost job asks for every core locally, to time alone; a cluster node is its own.
+set-threads:
+  cost: 1
 set-resources:
   compile:
     runtime: 15

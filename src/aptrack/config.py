@@ -61,8 +61,7 @@ def _check_finite(node: Any, path: tuple = ()) -> None:
 @cache
 def schema() -> dict:
     """The JSON Schema of the config, read from ``config/schema.yaml``."""
-    with open(SCHEMA) as fh:
-        return yaml.safe_load(fh)
+    return _parse(SCHEMA.read_text())
 
 
 @cache
@@ -70,8 +69,7 @@ def _validator() -> jsonschema.Draft202012Validator:
     """The schema's validator, its references into the trackers' file resolved."""
     from referencing import Registry, Resource
 
-    with open(TRACKERS_SCHEMA) as fh:
-        trackers_part = Resource.from_contents(yaml.safe_load(fh))
+    trackers_part = Resource.from_contents(_parse(TRACKERS_SCHEMA.read_text()))
     registry = Registry().with_resource(TRACKERS_SCHEMA.resolve().as_uri(), trackers_part)
     root = {**schema(), "$id": SCHEMA.resolve().as_uri()}
     return jsonschema.Draft202012Validator(root, registry=registry)

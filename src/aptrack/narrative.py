@@ -887,8 +887,9 @@ def cost(ctx: Context) -> list:
     costs = measured["trackers"]
     return [
         "Measured while this report was built, on this machine (`aptrack.speed`, by the "
-        "pipeline's `cost` job, which may share the machine with another job; `make bench` "
-        "gives the fuller picture, alone), with filterpy's own filters beside them: the paper "
+        "pipeline's `cost` job, which asks for every core so that no other job runs beside "
+        "it; `make bench` gives the fuller picture), with filterpy's own filters beside them: "
+        "the paper "
         "dismisses IMM as too heavy for real time. The real-time factor is the processing time "
         "per second of data on one series at the config's sampling period: a tracker keeps up "
         "with its sensor when it is below 1. Batched is the Monte Carlo path (several runs at "

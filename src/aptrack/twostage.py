@@ -88,7 +88,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
 SENSORS = ("single", "two_stage")
@@ -144,6 +143,8 @@ def alpha_beta(period: float, meas_std: float, process_noise: float) -> tuple[fl
     White acceleration of PSD q: Q = q [[T^3/3, T^2/2], [T^2/2, T]]; the predicted covariance P
     solves the discrete Riccati equation; K = P H^T / (H P H^T + R), alpha = K_0, beta = K_1 T.
     """
+    import scipy.linalg  # here, not at the top: the config's checks import this module, every job
+
     T, q = float(period), float(process_noise)
     F = np.array([[1.0, T], [0.0, 1.0]])
     Q = q * np.array([[T**3 / 3, T**2 / 2], [T**2 / 2, T]])

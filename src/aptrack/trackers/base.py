@@ -27,6 +27,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,17 @@ class Option:
     unit: str
     reason: str
     tunable: bool = False
+
+    @cached_property
+    def validator(self) -> Any:
+        """The schema's validator, built once.
+
+        ``jsonschema.validate`` checks the schema itself on every call, which cost the jobs
+        seconds (every track call checks its options).
+        """
+        import jsonschema
+
+        return jsonschema.Draft202012Validator(self.schema)
 
 
 def _positive() -> dict:
@@ -149,6 +161,14 @@ def _no_nan(value: Any) -> bool:
     return True
 
 
+def _schema_error(option: Option, value: Any) -> str | None:
+    """The message of the value's best-matching schema error, or None if the value is valid."""
+    import jsonschema
+
+    err = jsonschema.exceptions.best_match(option.validator.iter_errors(value))
+    return None if err is None else err.message
+
+
 def resolve_options(entry: Entry, params: Mapping[str, Any]) -> dict[str, Any]:
     """The entry's options: defaults overridden by ``params``, each checked against its schema.
 
@@ -159,8 +179,6 @@ def resolve_options(entry: Entry, params: Mapping[str, Any]) -> dict[str, Any]:
     ValueError
         For a value outside the option's schema, or NaN, naming the option.
     """
-    import jsonschema
-
     declared = entry.all_options()
     unknown = sorted(set(params) - set(declared))
     if unknown:
@@ -176,12 +194,9 @@ def resolve_options(entry: Entry, params: Mapping[str, Any]) -> dict[str, Any]:
             value = value.item()
         if not _no_nan(value):
             raise ValueError(f"{name}: NaN is not a value")
-        try:
-            jsonschema.validate(
-                list(value) if isinstance(value, tuple) else value, declared[name].schema
-            )
-        except jsonschema.ValidationError as err:
-            raise ValueError(f"{name}: {err.message}") from None
+        err = _schema_error(declared[name], list(value) if isinstance(value, tuple) else value)
+        if err is not None:
+            raise ValueError(f"{name}: {err}")
         opts[name] = value
     return opts
 
