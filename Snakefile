@@ -161,7 +161,7 @@ rule scenario:
     output:
         "data/scenario.csv",
     params:
-        cfg=sections("scenario"),
+        cfg=sections("frames", "scenario"),
     log:
         "logs/scenario.log",
     benchmark:
@@ -202,7 +202,9 @@ rule tune:
     output:
         "data/tuning.csv",
     params:
-        cfg=sections("seed", "scenario", "measurement", "trackers", "tuning", "variants", "metrics"),
+        cfg=sections(
+            "seed", "frames", "scenario", "measurement", "trackers", "tuning", "variants", "metrics"
+        ),
     log:
         "logs/tune.log",
     benchmark:
@@ -224,7 +226,8 @@ rule track:
         variant="|".join(VARIANTS),
     params:
         cfg=lambda w: aptrack_config.section_json(
-            {**CFG, "variant": CFG["variants"][w.variant]}, "seed", "scenario", "trackers", "variant"
+            {**CFG, "variant": CFG["variants"][w.variant]},
+            "seed", "frames", "scenario", "trackers", "variant",
         ),
         tuning=lambda w, input: f"--tuning {input.tuning[0]}" if input.tuning else "",
     log:
@@ -251,7 +254,7 @@ rule metrics:
         runs="data/indicators_runs.npz",
         fig4="data/fig4.npz",
     params:
-        cfg=sections("seed", "scenario", "metrics"),
+        cfg=sections("seed", "frames", "scenario", "metrics"),
     log:
         "logs/metrics.log",
     benchmark:
@@ -283,7 +286,7 @@ rule closed:
     params:
         cfg=lambda w: aptrack_config.section_json(
             {**CFG, "variant": CFG["variants"].get(w.variant, "oracle")},
-            "seed", "scenario", "measurement", "trackers", "loop", "variant",
+            "seed", "frames", "scenario", "measurement", "trackers", "loop", "variant",
         ),
         tuning=lambda w, input: f"--tuning {input.tuning[0]}" if input.tuning else "",
     log:
@@ -300,9 +303,10 @@ rule closed:
 rule closed_metrics:
     input:
         code("evaluate.py", "experiment.py", "metrics.py", "report.py", "metric_choices.py",
-             "scenario.py"),
+             "scenario.py", "trajectory.py"),
         paper=str(BASE / "data" / "paper" / "tab1.csv"),
         measurements="data/measurements.npz",
+        trajectory="data/scenario.csv",
         tracks=expand("data/closed/tracks/{variant}.npz", variant=LOOP_VARIANTS),
     output:
         indicators="data/closed/indicators.csv",
@@ -311,7 +315,7 @@ rule closed_metrics:
         fig4="data/closed/fig4.npz",
         choices="data/closed/metric_choices.csv",
     params:
-        cfg=sections("seed", "scenario", "metrics"),
+        cfg=sections("seed", "frames", "scenario", "metrics"),
     log:
         "logs/closed_metrics.log",
     benchmark:
@@ -322,7 +326,7 @@ rule closed_metrics:
         "python -m aptrack closed-metrics --measurements {input.measurements:q}"
         " --tracks {input.tracks:q} --indicators {output.indicators:q}"
         " --ratios {output.ratios:q} --tab1 {output.tab1:q} --fig4-data {output.fig4:q}"
-        " --choices {output.choices:q} > {log:q} 2>&1"
+        " --choices {output.choices:q} --trajectory {input.trajectory:q} > {log:q} 2>&1"
 
 
 LOOP_SWEEP_POINTS = [
@@ -342,8 +346,8 @@ rule closed_sweep:
     params:
         cfg=lambda w: aptrack_config.section_json(
             aptrack_config.loop_sweep_point(CFG, w.sweep, int(w.point)),
-            "seed", "scenario", "measurement", "trackers", "variants", "loop", "monte_carlo",
-            "metrics",
+            "seed", "frames", "scenario", "measurement", "trackers", "variants", "loop",
+            "monte_carlo", "metrics",
         ),
     log:
         "logs/closed/sweep_{sweep}_{point}.log",
@@ -395,7 +399,7 @@ rule airborne:
         point="[0-9]+",
     params:
         cfg=sections(
-            "seed", "scenario", "measurement", "trackers", "variants", "loop", "metrics",
+            "seed", "frames", "scenario", "measurement", "trackers", "variants", "loop", "metrics",
             "monte_carlo", *(["platforms", "airborne"] if AIRBORNE else []),
         ),
         tuning=lambda w, input: f"--tuning {input.tuning[0]}" if input.tuning else "",
@@ -430,7 +434,7 @@ rule airborne_handover:
         "data/airborne/handover.csv",
     params:
         cfg=sections(
-            "seed", "scenario", "measurement", "trackers", "variants", "loop", "metrics",
+            "seed", "frames", "scenario", "measurement", "trackers", "variants", "loop", "metrics",
             "monte_carlo", *(["platforms", "airborne"] if AIRBORNE else []),
         ),
         tuning=lambda w, input: f"--tuning {input.tuning[0]}" if input.tuning else "",
@@ -549,7 +553,7 @@ rule sweep:
     params:
         cfg=lambda w: aptrack_config.section_json(
             aptrack_config.sweep_point(CFG, w.sweep, int(w.point)),
-            "seed", "scenario", "measurement", "monte_carlo", "metrics",
+            "seed", "frames", "scenario", "measurement", "monte_carlo", "metrics",
         )
         + aptrack_config.section_json(CFG, "sweeps"),
         tracks=lambda w, input: " ".join(f"{v}={input[v]}" for v in CFG["sweeps"]["variants"]),
@@ -583,7 +587,7 @@ rule fault:
     params:
         cfg=lambda w: aptrack_config.section_json(
             aptrack_config.fault_point(CFG, w.fault),
-            "seed", "scenario", "measurement", "monte_carlo", "metrics",
+            "seed", "frames", "scenario", "measurement", "monte_carlo", "metrics",
         )
         + aptrack_config.section_json(
             {"faults": {k: CFG["faults"][k] for k in ("variants", "ratios")}, "order": FAULTS},
@@ -634,15 +638,16 @@ rule collect:
 
 rule fig4:
     input:
-        code("plots.py", "scenario.py"),
+        code("plots.py", "scenario.py", "trajectory.py"),
         data="data/fig4.npz",
+        trajectory="data/scenario.csv",
     output:
         png=report(
             "figures/fig4_tracking_error.png", caption="captions/fig4.rst", category="Figures"
         ),
         svg="figures/fig4_tracking_error.svg",
     params:
-        cfg=sections("scenario", "metrics", "figures"),
+        cfg=sections("frames", "scenario", "metrics", "figures"),
     log:
         "logs/fig4.log",
     benchmark:
@@ -650,24 +655,27 @@ rule fig4:
     conda:
         ENV
     shell:
-        "python -m aptrack fig4 --data {input.data:q} --out {output.png:q} > {log:q} 2>&1"
+        "python -m aptrack fig4 --data {input.data:q} --trajectory {input.trajectory:q}"
+        " --out {output.png:q} > {log:q} 2>&1"
 
 
 rule fig4_closed:
     input:
-        code("plots.py", "scenario.py"),
+        code("plots.py", "scenario.py", "trajectory.py"),
         data="data/closed/fig4.npz",
+        trajectory="data/scenario.csv",
     output:
         png="figures/fig4_closed.png",
         svg="figures/fig4_closed.svg",
     params:
-        cfg=sections("scenario", "metrics", "figures"),
+        cfg=sections("frames", "scenario", "metrics", "figures"),
     log:
         "logs/fig4_closed.log",
     conda:
         ENV
     shell:
-        "python -m aptrack fig4 --data {input.data:q} --out {output.png:q} > {log:q} 2>&1"
+        "python -m aptrack fig4 --data {input.data:q} --trajectory {input.trajectory:q}"
+        " --out {output.png:q} > {log:q} 2>&1"
 
 
 rule baseline_ratios:
@@ -677,7 +685,7 @@ rule baseline_ratios:
     output:
         "data/baselines/ratios.csv",
     params:
-        cfg=sections("seed", "scenario", "metrics"),
+        cfg=sections("seed", "frames", "scenario", "metrics"),
     log:
         "logs/baseline_ratios.log",
     benchmark:
@@ -706,7 +714,7 @@ rule baseline_sweep:
     output:
         "data/baselines/sweep.csv",
     params:
-        cfg=sections("seed", "scenario", "trackers", "variants", "metrics", "baselines"),
+        cfg=sections("seed", "frames", "scenario", "trackers", "variants", "metrics", "baselines"),
     log:
         "logs/baseline_sweep.log",
     benchmark:
@@ -795,7 +803,7 @@ rule fig3:
         ),
         svg="figures/fig3_trajectory.svg",
     params:
-        cfg=sections("scenario", "figures"),
+        cfg=sections("frames", "scenario", "figures"),
     log:
         "logs/fig3.log",
     benchmark:
@@ -821,7 +829,7 @@ rule servo:
         response="figures/servo_response.png",
         response_svg="figures/servo_response.svg",
     params:
-        cfg=sections("loop", "platforms", "scenario", "figures"),
+        cfg=sections("loop", "platforms", "frames", "scenario", "figures"),
     log:
         "logs/servo.log",
     benchmark:
@@ -844,7 +852,7 @@ rule identified:
         figure="figures/identified_ab.png",
         svg="figures/identified_ab.svg",
     params:
-        cfg=sections("scenario", "trackers", "figures"),
+        cfg=sections("frames", "scenario", "trackers", "figures"),
     log:
         "logs/identified.log",
     benchmark:
@@ -866,7 +874,7 @@ rule cost:
     output:
         "report/cost.json",
     params:
-        cfg=sections("variants", "trackers", "scenario", "trajectories", "cost"),
+        cfg=sections("variants", "trackers", "frames", "scenario", "trajectories", "cost"),
     log:
         "logs/cost.log",
     benchmark:
@@ -1278,7 +1286,7 @@ rule identification:
         svg="figures/identification.svg",
     params:
         cfg=sections("identification", "trackers", "variants", "measurement", "metrics",
-                     "scenario", "seed", "figures", "loop", "platforms"),
+                     "frames", "scenario", "seed", "figures", "loop", "platforms"),
     log:
         "logs/identification.log",
     benchmark:

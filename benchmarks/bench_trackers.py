@@ -69,8 +69,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def series(T: int, runs: int, seed: int = 1) -> tuple[np.ndarray, float]:
     """The first T samples of the default scenario's azimuth, with the default sensor noise."""
     full = cfgmod.load(ROOT / "config" / "config.yaml")
-    h = float(full["scenario"]["h"])
-    truth = np.asarray(scenario.build(full["scenario"]).azimuth, dtype=float)
+    h = cfgmod.frame_period(full)
+    truth = np.asarray(scenario.build(full["scenario"], h).azimuth, dtype=float)
     if truth.size < T:
         raise ValueError(f"the scenario has {truth.size} samples, {T} asked for")
     sigma = float(full["measurement"]["meas_std_mrad"]) * 1e-3
@@ -88,7 +88,7 @@ def long_series(T: int, runs: int, seed: int = 1) -> tuple[np.ndarray, float]:
     14 mrad/s^2, the order of the scenario's largest (17 mrad/s^2).
     """
     full = cfgmod.load(ROOT / "config" / "config.yaml")
-    h = float(full["scenario"]["h"])
+    h = cfgmod.frame_period(full)
     t = np.arange(T) * h
     truth = 0.3 + 0.05 * np.sin(0.3 * t) + 0.02 * np.sin(0.7 * t + 1.0)
     sigma = float(full["measurement"]["meas_std_mrad"]) * 1e-3
@@ -162,14 +162,15 @@ def fault_series(name: str, runs: int, full: dict | None = None) -> np.ndarray:
     full = cfgmod.load(ROOT / "config" / "config.yaml") if full is None else full
     point = cfgmod.fault_point(full, name)
     point["monte_carlo"] = {**point["monte_carlo"], "runs": runs}
-    z = measure.measurements(scenario.build(point["scenario"]), point)["z"]
+    scn = scenario.build(point["scenario"], cfgmod.frame_period(point))
+    z = measure.measurements(scn, point)["z"]
     return np.ascontiguousarray(z[:, 0])
 
 
 def fault_window(full: dict, frames: int) -> slice:
     """The ``frames`` frames the fault costs are timed on: centred on the config's blackouts
     (the one fault at a fixed time; the others act everywhere), the path's start without one."""
-    h = float(full["scenario"]["h"])
+    h = cfgmod.frame_period(full)
     mids = [
         (f["blackout"]["start_s"] + f["blackout"]["duration_s"] / 2) / h
         for f in full["faults"]["scenarios"].values() if "blackout" in f
@@ -255,7 +256,7 @@ def airborne_costs(h: float, runs: int, frames: int, repeats: int) -> dict[str, 
     from aptrack import loop
 
     full = cfgmod.load(ROOT / "config" / "config.yaml")
-    path = scenario.build(full["scenario"])
+    path = scenario.build(full["scenario"], cfgmod.frame_period(full))
     az = np.broadcast_to(np.asarray(path.azimuth, float)[:frames], (runs, frames))
     el = np.broadcast_to(np.asarray(path.elevation, float)[:frames], (runs, frames))
     platform = full["airborne"]["platform"]

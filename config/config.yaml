@@ -4,8 +4,11 @@
 
 seed: 20150205  # root of every random stream (np.random.SeedSequence); the paper's date of receipt, an arbitrary fixed value
 
+frames:  # the fine camera's frames, which clock every stage: the trajectory's samples, the measurements, every tracker's step and the closed loop's camera (the paper's h)
+  period_s: 0.02  # frame period h, s: a 50 Hz fine-tracking camera, typical of lab APT test beds; the paper gives none
+
+# the paper's path on the wall (Sec. 3, eq. (14)-(15)), sampled at frames.period_s
 scenario:
-  h: 0.02  # tracker sampling period, s: a 50 Hz fine-tracking camera, typical of lab APT test beds; the paper gives none
   duration_s: 120  # total duration of the five segments, as the paper states
   speed_m_s: 0.2  # spot speed on the wall, m/s: the line segment's speed, held through the circles so the circles' radii are speed / turn rate (1.91 m and 3.82 m)
   heading_deg: 0  # initial direction of motion on the wall, deg from horizontal-right: arbitrary; the paper's Fig. 3 is not in the text
@@ -194,8 +197,8 @@ sweeps:  # sensitivity of the verdict to the choices most likely to change it; e
     default:  # the default config on the sweeps' runs: the common reference point
       - {}  # nothing overridden
     sampling_period:  # h: slower sampling raises the regression's signal against its noise
-      - {scenario.h: 0.01}  # 100 Hz
-      - {scenario.h: 0.05}  # 20 Hz
+      - {frames.period_s: 0.01}  # 100 Hz
+      - {frames.period_s: 0.05}  # 20 Hz
     sensor_noise:  # the sensor's noise, true and assumed alike
       - {measurement.meas_std_mrad: 0.05, trackers.meas_std: 5.0e-5}  # a quarter of the default
       - {measurement.meas_std_mrad: 0.8, trackers.meas_std: 8.0e-4}  # four times the default

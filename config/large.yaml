@@ -28,11 +28,11 @@ sweeps:
   runs: 500  # runs per sweep point and fault scenario
   points:  # dense sweeps: each replaces the default's list of that name
     sampling_period:
-      - {scenario.h: 0.005}
-      - {scenario.h: 0.01}
-      - {scenario.h: 0.04}
-      - {scenario.h: 0.05}
-      - {scenario.h: 0.1}
+      - {frames.period_s: 0.005}
+      - {frames.period_s: 0.01}
+      - {frames.period_s: 0.04}
+      - {frames.period_s: 0.05}
+      - {frames.period_s: 0.1}
     sensor_noise:
       - {measurement.meas_std_mrad: 0.025, trackers.meas_std: 2.5e-5}
       - {measurement.meas_std_mrad: 0.05, trackers.meas_std: 5.0e-5}
@@ -113,8 +113,8 @@ loop:
     camera_fov:
       - {loop.fov_camera: 3.0e-3}  # the paper's 3 mrad as the camera's own field of view
     frame_rate:
-      - {scenario.h: 0.01}  # 100 Hz
-      - {scenario.h: 0.04}  # 25 Hz
+      - {frames.period_s: 0.01}  # 100 Hz
+      - {frames.period_s: 0.04}  # 25 Hz
 real_motion:
   untracked: []  # the paper's path tracked here too, on the trajectories' own noise
   variants: [rls_pf, kalman, rls_kf, rls_pf_plain, rls_pf_fixed]  # the identification inside a Kalman filter, the PF without its robustness steps and without identification too

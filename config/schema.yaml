@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: aptrack configuration (config/config.yaml). Non-finite numbers are rejected by aptrack.config before this schema is applied. The trackers' part (method names, options) is config/trackers.schema.yaml, generated from the tracker registry by `python -m aptrack schema`.
 type: object
 additionalProperties: false
-required: [seed, scenario, measurement, trackers, tuning, monte_carlo, variants, loop, metrics, sweeps, faults, figures, cost]
+required: [seed, frames, scenario, measurement, trackers, tuning, monte_carlo, variants, loop, metrics, sweeps, faults, figures, cost]
 # trajectories and real_motion are optional: a config without them runs the paper's experiment only
 $defs:
   pair:
@@ -186,12 +186,19 @@ properties:
     description: root entropy of every random stream
     type: integer
     minimum: 0
-  scenario:
+  frames:
+    description: the fine camera's frames, the clock of every stage
     type: object
     additionalProperties: false
-    required: [h, duration_s, speed_m_s, heading_deg, start_m, join, geometry, segments]
+    required: [period_s]
     properties:
-      h: {$ref: "#/$defs/positive", description: sampling period, s}
+      period_s: {$ref: "#/$defs/positive", description: frame period h, s}
+  scenario:
+    description: the paper's wall path, sampled at frames.period_s
+    type: object
+    additionalProperties: false
+    required: [duration_s, speed_m_s, heading_deg, start_m, join, geometry, segments]
+    properties:
       duration_s: {$ref: "#/$defs/positive"}
       speed_m_s: {$ref: "#/$defs/positive"}
       heading_deg: {type: number}

@@ -40,7 +40,7 @@ def tiny_config(base: dict) -> dict:
     """The default config on a 12 s maneuver at 10 Hz, 2 runs, 100 particles: the DAG in seconds."""
     cfg = copy.deepcopy(base)
     scn = cfg["scenario"]
-    scn["h"] = 0.1
+    cfg["frames"]["period_s"] = 0.1
     for seg, dur in zip(scn["segments"], (3, 2, 3, 3, 1), strict=True):
         seg["duration_s"] = dur
     scn["duration_s"] = 12
@@ -53,7 +53,7 @@ def tiny_config(base: dict) -> dict:
     cfg["sweeps"]["runs"] = 2
     cfg["sweeps"]["points"] = {
         "default": [{}],
-        "sampling_period": [{"scenario.h": 0.05}],
+        "sampling_period": [{"frames.period_s": 0.05}],
         "forgetting": [{"trackers.forgetting": 0.95}],
     }
     cfg["loop"]["sweeps"] = {"bandwidth": [{"loop.bandwidth_hz": 2.0}]}

@@ -17,7 +17,7 @@ from filterpy.common import Q_continuous_white_noise, van_loan_discretization
 from filterpy.gh import GHKFilter, critical_damping_parameters
 from filterpy.kalman import IMMEstimator, KalmanFilter
 
-from aptrack import baselines, trackers
+from aptrack import baselines, config, trackers
 from aptrack.trackers import ghk, imm
 
 H = 0.02
@@ -373,7 +373,8 @@ def test_imm_family_is_the_kalman_family():
 def tiny_data(cfg):
     from aptrack import measure, scenario
 
-    return measure.measurements(scenario.build(cfg["scenario"]), cfg, held_out=True)
+    scn = scenario.build(cfg["scenario"], config.frame_period(cfg))
+    return measure.measurements(scn, cfg, held_out=True)
 
 
 @pytest.fixture
@@ -415,7 +416,7 @@ def test_tuned_values_reach_the_variant(tiny, tmp_path):
     _, res = experiment.run_variant(tiny, "cs_tuned", data["z"], str(path))
     method, params = experiment.variant_spec(tiny, "cs_tuned")
     direct = trackers.track(
-        data["z"], tiny["scenario"]["h"], method, seed=experiment.tracker_seed(tiny),
+        data["z"], config.frame_period(tiny), method, seed=experiment.tracker_seed(tiny),
         **{**params, **chosen},
     )
     np.testing.assert_array_equal(res.predicted, direct.predicted)
@@ -454,7 +455,7 @@ def test_every_tuned_variant_has_a_grid_of_its_tuned_options(default_config):
 def test_paper_row_search_ranks_the_row_that_matches_the_paper_first():
     """A tracker whose means are the paper's Kalman row is at distance 0 and ranked first; one
     with every indicator a factor of 2 off is at ln 2; the PF and the oracle are left out."""
-    cfg = {"scenario": {"h": 0.02}, "metrics": {"tab1_axis": "radial"}}
+    cfg = {"frames": {"period_s": 0.02}, "metrics": {"tab1_axis": "radial"}}
     paper = baselines.paper_row("kalman")
 
     def rows(tracker, scale, axis="radial"):
@@ -523,7 +524,7 @@ def test_five_gated_frames_in_a_row_reinitialise_on_the_measurements(method):
 def tab1_data(cfg):
     from aptrack import measure, scenario
 
-    return measure.measurements(scenario.build(cfg["scenario"]), cfg)
+    return measure.measurements(scenario.build(cfg["scenario"], config.frame_period(cfg)), cfg)
 
 
 def tab1_per_run(cfg, data, variants):
@@ -561,7 +562,7 @@ def test_sweep_takes_the_configured_point_from_tab1_and_it_is_the_rerun_one(tiny
     assert ref["rmse"]["mean"] == pytest.approx(1e3 * known["ghk"]["radial"]["rmse"][:2].mean())
     # The first point, recomputed.
     method, params = experiment.variant_spec(cfg, "cv")
-    res = trackers.track(data["z"][:2], cfg["scenario"]["h"], method,
+    res = trackers.track(data["z"][:2], config.frame_period(cfg), method,
                          **{**params, "cv_process_noise": 1e-8})
     per_run, _ = experiment.evaluate(data["truth"], data["t"], {"cv": res.predicted}, cfg)
     first = next(r for r in rerun if r["indicator"] == "rmse")

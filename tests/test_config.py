@@ -14,12 +14,16 @@ from aptrack import config
 
 # (description, mutation, key the error must name)
 BAD = [
-    ("negative h", lambda c: c["scenario"].__setitem__("h", -0.02), "scenario.h"),
-    ("zero h", lambda c: c["scenario"].__setitem__("h", 0), "scenario.h"),
-    ("h as string", lambda c: c["scenario"].__setitem__("h", "fast"), "scenario.h"),
-    ("h NaN", lambda c: c["scenario"].__setitem__("h", float("nan")), "scenario.h"),
-    ("h inf", lambda c: c["scenario"].__setitem__("h", float("inf")), "scenario.h"),
-    ("h not dividing duration", lambda c: c["scenario"].__setitem__("h", 0.07), "scenario.h"),
+    ("negative h", lambda c: c["frames"].__setitem__("period_s", -0.02), "frames.period_s"),
+    ("zero h", lambda c: c["frames"].__setitem__("period_s", 0), "frames.period_s"),
+    ("h as string", lambda c: c["frames"].__setitem__("period_s", "fast"), "frames.period_s"),
+    ("h NaN", lambda c: c["frames"].__setitem__("period_s", float("nan")), "frames.period_s"),
+    ("h inf", lambda c: c["frames"].__setitem__("period_s", float("inf")), "frames.period_s"),
+    (
+        "h not dividing duration",
+        lambda c: c["frames"].__setitem__("period_s", 0.07),
+        "frames.period_s",
+    ),
     (
         "negative duration",
         lambda c: c["scenario"]["segments"][1].__setitem__("duration_s", -25),
@@ -172,7 +176,7 @@ def test_missing_file(tmp_path):
 @given(
     path=st.sampled_from(
         [
-            ("scenario", "h"),
+            ("frames", "period_s"),
             ("scenario", "duration_s"),
             ("scenario", "speed_m_s"),
             ("scenario", "geometry", "L_m"),
@@ -220,16 +224,16 @@ def test_every_key_has_a_reason(default_config):
         ancestors = [leaf[: m.start()] for m in re.finditer(r"[.\[]", leaf)] + [leaf]
         assert keys & set(ancestors), f"{leaf} has no reason comment in config.yaml"
     by_key = {r["key"]: r for r in rows}
-    assert by_key["scenario.h"]["value"] == "0.02"
-    assert "50 Hz" in by_key["scenario.h"]["reason"]
+    assert by_key["frames.period_s"]["value"] == "0.02"
+    assert "50 Hz" in by_key["frames.period_s"]["reason"]
     assert by_key["scenario.segments[4]"]["value"].startswith("{accel_m_s2: 0.2")
 
 
 def test_open_choices_show_resolved_values(default_config):
     cfg = copy.deepcopy(default_config)
-    cfg["scenario"]["h"] = 0.01
+    cfg["frames"]["period_s"] = 0.01
     by_key = {r["key"]: r for r in config.open_choices(cfg)}
-    assert by_key["scenario.h"]["value"] == "0.01"
+    assert by_key["frames.period_s"]["value"] == "0.01"
 
 
 def test_hash_is_canonical(default_config):

@@ -24,13 +24,13 @@ def paper_path(default_config):
     cfg = copy.deepcopy(default_config)
     cfg["monte_carlo"]["runs"] = RUNS
     cfg = config.validate(cfg)
-    data = measure.measurements(scenario.build(cfg["scenario"]), cfg)
+    data = measure.measurements(scenario.build(cfg["scenario"], config.frame_period(cfg)), cfg)
     return cfg, data
 
 
 def pf_rmse(cfg, data, **options) -> np.ndarray:
     """Per run, rls_pf's radial RMSE (mrad) over the whole path with the given options."""
-    res = trackers.track(data["z"], cfg["scenario"]["h"], "rls_pf", seed=cfg["seed"], **options)
+    res = trackers.track(data["z"], config.frame_period(cfg), "rls_pf", seed=cfg["seed"], **options)
     err = evaluate.tracking_errors(data["truth"], res.predicted)["radial"]
     return 1e3 * np.sqrt(np.nanmean(err**2, axis=-1))
 
@@ -38,7 +38,7 @@ def pf_rmse(cfg, data, **options) -> np.ndarray:
 def test_identify_gate_rejects_none_of_the_sensors_noise(paper_path):
     # 10 predictive std: with Gaussian noise no sample is gated, so the gate changes nothing.
     cfg, data = paper_path
-    h = cfg["scenario"]["h"]
+    h = config.frame_period(cfg)
     gated = trackers.track(data["z"], h, "rls_kf", seed=1, identify_gate=10.0)
     open_ = trackers.track(data["z"], h, "rls_kf", seed=1, identify_gate=None)
     np.testing.assert_array_equal(gated.params, open_.params)
@@ -48,7 +48,7 @@ def test_identify_gate_rejects_none_of_the_sensors_noise(paper_path):
 def test_identify_gate_does_reject_a_gross_outlier(paper_path):
     # The control: the same comparison can fail. One absurd sample per run and axis is gated.
     cfg, data = paper_path
-    h = cfg["scenario"]["h"]
+    h = config.frame_period(cfg)
     z = data["z"].copy()
     z[..., z.shape[-1] // 2] += 1.0  # 1 rad: thousands of predictive std away
     gated = trackers.track(z, h, "rls_kf", seed=1, identify_gate=10.0)

@@ -64,7 +64,7 @@ def test_wall_path_at_scale_one_is_the_papers(cfg) -> None:
     from aptrack import scenario
 
     _, truth, starts, params = modelpaths.wall_path(cfg, (85.0, 35.0), 1.0)
-    scn = scenario.build(cfg["scenario"])
+    scn = scenario.build(cfg["scenario"], config.frame_period(cfg))
     np.testing.assert_array_equal(truth[0], scn.azimuth[4250:])
     np.testing.assert_allclose(starts, [0.0, 30.0])
     assert params is None

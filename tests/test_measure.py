@@ -26,7 +26,7 @@ def base(default_config) -> dict:
 
 @pytest.fixture(scope="module")
 def scn(base):
-    return scenario.build(base["scenario"])
+    return scenario.build(base["scenario"], config.frame_period(base))
 
 
 def with_faults(cfg: dict, faults: dict, runs: int = 30) -> dict:
@@ -99,7 +99,7 @@ def test_blackout_exactly_where_configured(base, scn, start, duration):
     cfg = with_faults(base, {"blackout": {"start_s": start, "duration_s": duration}}, runs=4)
     clean = measure.measurements(scn, with_faults(base, {}, runs=4))["z"]
     z = measure.measurements(scn, cfg)["z"]
-    h = base["scenario"]["h"]
+    h = config.frame_period(base)
     k = np.arange(scn.t.size)
     # Samples k h in [start, start + duration), by integer arithmetic on the sample index.
     expected = (k >= np.ceil(start / h - 1e-9)) & (k < np.ceil((start + duration) / h - 1e-9))

@@ -74,7 +74,7 @@ def test_report_contains_fig3(built):
     assert "Fig. 3." in html
     assert "data:image/png;base64," in html
     assert "Kalman/PF paper" in html and "Tab. 1" in html
-    assert "Open choices" in html and "scenario.h" in html
+    assert "Open choices" in html and "frames.period_s" in html
     # Self-contained: nothing is loaded from the network.
     assert not re.search(r"""(src|href)=["']https?://""", html)
     assert not re.search(r"""import\(?\s*["']https?://""", html)
@@ -239,6 +239,15 @@ def test_scenario_setting_reruns_downstream(built, tmp_path):
     assert planned_rules(workdir, other) == EVERYTHING
 
 
+def test_frame_period_reruns_every_stage(built, tmp_path):
+    """frames.period_s clocks every stage: each rule that reads it has it among its params."""
+    workdir, _, cfg = built
+    changed = {**cfg, "frames": {"period_s": 0.05}}
+    other = tmp_path / "period.yaml"
+    other.write_text(yaml.safe_dump(changed, sort_keys=False))
+    assert planned_rules(workdir, other) == EVERYTHING
+
+
 REAL_MOTION = {
     "trajectory",
     "trajectory_measure",
@@ -383,7 +392,8 @@ def test_cli_rebuild_is_byte_identical(built, tmp_path):
 
 
 BAD_CONFIGS = {
-    "negative-h": ("scenario:\n  h: 0.02", "scenario:\n  h: -0.02", "scenario.h"),
+    # An old config setting the frame period in the wall's section (negative h: test_config).
+    "moved-h": ("scenario:\n", "scenario:\n  h: 0.02\n", "scenario.h"),
     "unknown-key": ("seed:", "colour: red\nseed:", "colour"),
     "string-number": ("L_m: 10.0", "L_m: ten", "scenario.geometry.L_m"),
     "nan": ("meas_std_mrad: 0.2", "meas_std_mrad: .nan", "measurement.meas_std_mrad"),

@@ -19,7 +19,7 @@ def test_runs_seed_is_a_slice_of_the_batch():
 def test_chunked_run_equals_one_call_and_logs_each_chunk(tiny_config_file, variant):
     cfg = config.load(tiny_config_file)
     cfg["monte_carlo"]["runs"] = 5
-    data = measure.measurements(scenario.build(cfg["scenario"]), cfg)
+    data = measure.measurements(scenario.build(cfg["scenario"], config.frame_period(cfg)), cfg)
     _, whole = experiment.run_variant(cfg, variant, data["z"])
     lines = []
     _, parts = experiment.run_variant(cfg, variant, data["z"], chunks=3, progress=lines.append)

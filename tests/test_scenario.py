@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aptrack import scenario
+from aptrack import config, scenario
 
 H = 0.02
 
 
 @pytest.fixture(scope="module")
 def scn(default_config):
-    return scenario.build(default_config["scenario"])
+    return scenario.build(default_config["scenario"], config.frame_period(default_config))
 
 
 def kinematics(scn, seg):

@@ -6,7 +6,7 @@ import math
 
 from conftest import tiny_config as make_tiny
 
-from aptrack import report, speed
+from aptrack import config, report, speed
 
 
 def test_cost_table_is_consistent(default_config):
@@ -14,7 +14,7 @@ def test_cost_table_is_consistent(default_config):
     costs = speed.cost_table(tiny_config, ["rls_pf", "kalman"], steps=200, batch=3)
     by = {c["variant"]: c for c in costs}
     assert list(by) == ["rls_pf", "kalman", "rls_pf (numpy reference)"]
-    h = tiny_config["scenario"]["h"]
+    h = config.frame_period(tiny_config)
     for c in costs:
         assert c["us_per_step"] > 0 and math.isfinite(c["us_per_step"])
         # The real-time factor is the time per step times the steps per second.

@@ -79,8 +79,9 @@ def cbers():
 
 
 def test_wall_is_scenario_build_bit_for_bit(wall_cfg):
-    scn = scenario.build(wall_cfg)
-    traj = tr.load({"source": "wall", "scenario": wall_cfg}, wall_cfg["h"], "paper")
+    h = config.frame_period(config.load())
+    scn = scenario.build(wall_cfg, h)
+    traj = tr.load({"source": "wall", "scenario": wall_cfg}, h, "paper")
     assert np.array_equal(traj.azimuth, scn.azimuth) and np.array_equal(
         traj.elevation, scn.elevation
     )
@@ -88,9 +89,14 @@ def test_wall_is_scenario_build_bit_for_bit(wall_cfg):
     assert traj.segment_labels == scn.labels and traj.source["source"] == "wall"
 
 
-def test_wall_rejects_a_period_other_than_the_scenarios(wall_cfg):
-    with pytest.raises(ConfigError, match=r"trajectories\.paper\.scenario\.h"):
-        tr.load({"source": "wall", "scenario": wall_cfg}, 0.01, "paper")
+def test_wall_is_sampled_at_the_given_frame_period(wall_cfg):
+    traj = tr.load({"source": "wall", "scenario": wall_cfg}, 0.01, "paper")
+    assert traj.t.size == round(wall_cfg["duration_s"] / 0.01) and traj.h == pytest.approx(0.01)
+
+
+def test_wall_refuses_a_scenario_section_with_its_own_period(wall_cfg):
+    with pytest.raises(ConfigError, match=r"trajectories\.paper\.scenario\.h: .*frames\.period_s"):
+        tr.load({"source": "wall", "scenario": {**wall_cfg, "h": 0.02}}, 0.02, "paper")
 
 
 # ----------------------------------------------------------------------------- adsb

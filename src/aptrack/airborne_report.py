@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from . import report
+from .config import frame_period
 from .store import read_csv
 
 LABELS = {
@@ -272,9 +273,9 @@ def handover_text(cfg: Mapping[str, Any], rows: Sequence[Mapping[str, str]]) -> 
                 two = mean.get((case, cond, v, f"two_stage, {back}", "lose_tracking"))
                 if one is not None and two is not None:
                     parts.append(f"{case}, {cond}, {v}: {report.fmt(one)} s -> {report.fmt(two)} s")
-    every = max(1, round(1.0 / (float(cfg["scenario"]["h"]) * loop["coarse_rate_hz"])))
+    every = max(1, round(1.0 / (frame_period(cfg) * loop["coarse_rate_hz"])))
     alpha, beta = twostage.alpha_beta(
-        every * float(cfg["scenario"]["h"]), loop["coarse_meas_std"], loop["coarse_process_noise"]
+        every * frame_period(cfg), loop["coarse_meas_std"], loop["coarse_process_noise"]
     )
     table = handover_rows(rows)
     return f"""
@@ -356,7 +357,7 @@ Gaussian beam of 1/e^2 half-angle {a["divergence_mrad"]:g} mrad, an outage being
 
 def mirror_text(cfg: Mapping[str, Any], rej: Sequence[Mapping[str, str]]) -> str:
     """Why the fast steering mirror is not built, with the jitter it would be for (from data)."""
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     above = {
         r["stabilisation"]: (float(r["above_camera_urad"]), float(r["los_rms_urad"]),
                              float(r["camera_ceiling_hz"]))

@@ -117,7 +117,7 @@ def rows(
                     }
                 )
         for other in rest:
-            for r in evaluate.ratios(per_run, cfg, other, first, float(cfg["scenario"]["h"])):
+            for r in evaluate.ratios(per_run, cfg, other, first, config_mod.frame_period(cfg)):
                 if r["axis"] == axis:
                     ratio_rows.append({**(extra or {}), "condition": cond, **r})
     return ind_rows, ratio_rows
@@ -132,7 +132,7 @@ def rejection(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
     """The servo's disturbance rejection at the study platform's frequencies (dB)."""
     name = cfg["airborne"]["platform"]
     opts = _servo_options(cfg)
-    return airborne.rejection_rows(cfg["platforms"][name], float(cfg["scenario"]["h"]), **opts)
+    return airborne.rejection_rows(cfg["platforms"][name], config_mod.frame_period(cfg), **opts)
 
 
 #: The highest bandwidth a loop closed on the fine camera can have, as a fraction of its frame
@@ -150,7 +150,7 @@ def los_rms_rows(cfg: Mapping[str, Any], n_frames: int) -> list[dict[str, Any]]:
     """
     name = cfg["airborne"]["platform"]
     opts = _servo_options(cfg)
-    h = float(cfg["scenario"]["h"])
+    h = config_mod.frame_period(cfg)
     ceiling = CAMERA_LOOP_CEILING / h
     p = cfg["platforms"][name]
     return [
@@ -229,7 +229,7 @@ def run_handover(
     (:func:`aptrack.evaluate.reacquisition`).
     """
     study = cfg["airborne"]["handover"]
-    h = float(cfg["scenario"]["h"])
+    h = config_mod.frame_period(cfg)
     n = min(data["t"].size, round(float(study["duration_s"]) / h))
     runs = int(study["runs"])
     sub = {

@@ -37,6 +37,7 @@ import numpy as np
 
 from . import evaluate as evaluate_mod
 from . import experiment, report, trackers
+from .config import frame_period
 
 #: The indicators the paper-row distance runs over: all four of Tab. 1.
 ROW_INDICATORS = evaluate_mod.INDICATORS
@@ -138,7 +139,7 @@ def sweep(
     sweeps = cfg["baselines"]["sweeps"] if sweeps is None else sweeps
     runs = cfg["baselines"]["runs"] if runs is None and "baselines" in cfg else runs
     axis = axis or cfg["metrics"]["tab1_axis"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     z = _subset(data, runs)
     R = z.shape[0]
     rows = []
@@ -209,7 +210,7 @@ def paper_row_search(
     Parameters
     ----------
     sweep_rows : :func:`sweep`'s rows (every indicator of every point).
-    cfg : the config (``scenario.h`` floors the times).
+    cfg : the config (``frames.period_s`` floors the times).
     tracker : the paper's row matched: ``kalman`` (the question), or ``rls_pf``.
     extra : more rows in :func:`sweep`'s form (say, the default variants' own Tab. 1 rows
         from ``data/indicators.csv``, with ``variant`` and ``setting``), ranked alongside.
@@ -220,7 +221,7 @@ def paper_row_search(
         One row per setting, closest first: ``rank``, ``variant``, ``setting``, ``distance``,
         each indicator's mean and its ratio to the paper's value, and ``kind`` (:data:`HYPOTHESIS`).
     """
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     paper = paper_row(tracker)
     points: dict[tuple[str, str], dict[str, float]] = {}
     for r in (*sweep_rows, *extra):

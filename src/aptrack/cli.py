@@ -45,7 +45,7 @@ def _cmd_validate(args: argparse.Namespace, cfg: dict) -> None:
 def _cmd_scenario(args: argparse.Namespace, cfg: dict) -> None:
     from . import scenario
 
-    scn = scenario.build(cfg["scenario"])
+    scn = scenario.build(cfg["scenario"], config_mod.frame_period(cfg))
     with atomic_path(args.out) as tmp:
         scenario.save(scn, tmp)
 
@@ -58,8 +58,24 @@ def _wall_trajectory(cfg: dict, path: str | None = None):
     """
     from . import scenario, trajectory
 
-    scn = scenario.build(cfg["scenario"]) if path is None else scenario.load(path, cfg["scenario"])
+    if path is None:
+        scn = scenario.build(cfg["scenario"], config_mod.frame_period(cfg))
+    else:
+        scn = scenario.load(path, cfg["scenario"])
     return trajectory.from_scenario(scn)
+
+
+def _read_trajectory(cfg: dict, path: str):
+    """A trajectory stage's file as a trajectory: the wall's scenario CSV or a trajectory .npz.
+
+    The stages that mark segments (Fig. 4, the join responses) read the marks from here, so
+    they work for any trajectory whose source marks segments, not only the wall's config.
+    """
+    if Path(path).suffix == ".csv":
+        return _wall_trajectory(cfg, path)
+    from . import store, trajectory
+
+    return trajectory.from_arrays(store.load_npz(path))
 
 
 def _cmd_measure(args: argparse.Namespace, cfg: dict) -> None:
@@ -315,9 +331,14 @@ def _cmd_closed_metrics(args: argparse.Namespace, cfg: dict) -> None:
         args.fig4_data: lambda p: store.save_npz(p, t=t, **bands),
     }
     if args.choices:
-        from . import metric_choices, scenario
+        from . import metric_choices
 
-        starts = scenario.segment_starts(cfg["scenario"])
+        if args.trajectory is None:
+            raise SystemExit("closed-metrics: --choices needs --trajectory (its segment joins)")
+        marks = _read_trajectory(cfg, args.trajectory).segment_starts
+        if marks is None:
+            raise SystemExit(f"{args.trajectory}: no segment marks, so no join responses")
+        starts = list(marks)
         choices = metric_choices.rows(truth, t, pointing, cfg, starts)
         outputs[args.choices] = lambda p: store.save_csv(p, choices)
     for path, write in outputs.items():
@@ -407,10 +428,10 @@ def _cmd_tab1(args: argparse.Namespace, cfg: dict) -> None:
 
 
 def _cmd_fig4(args: argparse.Namespace, cfg: dict) -> None:
-    from . import plots, scenario, store
+    from . import plots, store
 
     bands = store.load_npz(args.data)
-    starts = scenario.segment_starts(cfg["scenario"])
+    starts = _read_trajectory(cfg, args.trajectory).segment_starts
     fig = plots.fig4_tracking_error(bands, starts, cfg["metrics"]["fov_mrad"] * 1e-3)
     _save_figure(fig, args.out, cfg)
 
@@ -446,7 +467,7 @@ def _cmd_servo(args: argparse.Namespace, cfg: dict) -> None:
     from . import experiment, loop, loop_plots
 
     opts = experiment.loop_options(cfg)
-    h = cfg["scenario"]["h"]
+    h = config_mod.frame_period(cfg)
     _save_figure(loop_plots.block_diagram(**opts), args.diagram, cfg)
     _save_figure(loop_plots.bode_and_step(h, **opts), args.response, cfg)
     _write_json(args.out, loop.servo_summary(h, **opts))
@@ -463,7 +484,7 @@ def _cmd_identified(args: argparse.Namespace, cfg: dict) -> None:
                                    traj.segment_starts, cfg["trackers"]["a_bounds"])
     _save_figure(fig, args.figure, cfg)
     _write_json(args.out, evaluate.errors_in_variables(meas["z"], meas["truth"],
-                                                       cfg["scenario"]["h"]))
+                                                       config_mod.frame_period(cfg)))
 
 
 def _cmd_cost(args: argparse.Namespace, cfg: dict) -> None:
@@ -477,7 +498,9 @@ def _cmd_cost(args: argparse.Namespace, cfg: dict) -> None:
     out: dict[str, Any] = {
         "trackers": speed.cost_table(cfg, list(cfg["variants"]), steps=size["steps"],
                                      batch=size["batch"]),
-        "filterpy": baselines.filterpy_step_costs(cfg["scenario"]["h"], steps=size["steps"]),
+        "filterpy": baselines.filterpy_step_costs(
+            config_mod.frame_period(cfg), steps=size["steps"]
+        ),
     }
     # The folder of each trajectory's measurements names it; no trajectory: an empty argument.
     paths = [p for p in args.trajectories if p]
@@ -652,14 +675,15 @@ def _cmd_trajectory_metrics(args: argparse.Namespace, cfg: dict) -> None:
 
 
 def _cmd_trajectory_figure(args: argparse.Namespace, cfg: dict) -> None:
-    from . import plots_realmotion, realmotion, store
+    from . import plots_realmotion, realmotion, store, trajectory
 
-    stats = realmotion.statistics(store.load_npz(args.trajectory))
+    data = store.load_npz(args.trajectory)
     closed = store.load_npz(args.closed_bands) if args.closed_bands else None
     fig = plots_realmotion.error_figure(
         store.load_npz(args.bands), realmotion.variants(cfg),
-        cfg["metrics"]["fov_mrad"] * 1e-3, args.name, stats,
+        cfg["metrics"]["fov_mrad"] * 1e-3, args.name, realmotion.statistics(data),
         closed, realmotion.closed_variants(cfg),
+        segment_starts=trajectory.from_arrays(data).segment_starts,
     )  # fmt: skip
     _save_figure(fig, args.out, cfg)
 
@@ -829,6 +853,8 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--tab1", _REQ),
         ("--fig4-data", _REQ),
         ("--choices", {"help": "the metric choices' CSV to write (aptrack.metric_choices)"}),
+        ("--trajectory", {"help": "the trajectory whose segment joins --choices scores: the "
+                                  "scenario CSV or a trajectory .npz"}),
     ],
     "closed-sweep": [
         ("--sweep", {**_REQ, "help": "a key of loop.sweeps"}),
@@ -853,7 +879,12 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
     ],
     "airborne-figure": [("--indicators", {"nargs": "+", "required": True}), ("--out", _PNG)],
     "tab1": [("--open", _REQ), ("--closed", _REQ), ("--out", _REQ)],
-    "fig4": [("--data", {**_REQ, "help": "Fig. 4 bands .npz"}), ("--out", _PNG)],
+    "fig4": [
+        ("--data", {**_REQ, "help": "Fig. 4 bands .npz"}),
+        ("--trajectory", {**_REQ, "help": "its trajectory, whose segment marks are drawn: the "
+                                          "scenario CSV or a trajectory .npz"}),
+        ("--out", _PNG),
+    ],
     "fig3": [("--scenario", {**_REQ, "help": "scenario CSV"}), ("--out", _PNG)],
     "servo": [
         ("--diagram", {**_PNG, "help": "block diagram PNG (the SVG goes beside it)"}),

@@ -6,7 +6,12 @@ runs before anything is computed or written, and turns every problem into one li
 ``config error: <key>: <problem>``, raised as :class:`ConfigError`. Two checks JSON Schema cannot
 make are done by hand: non-finite numbers (YAML reads ``.nan`` and ``.inf`` as floats, and every
 bound compares false with NaN, so a schema lets NaN through) and the consistency between keys
-(segment durations adding up to the total, the total being a whole number of sampling periods).
+(segment durations adding up to the total, the total being a whole number of frames).
+
+The frame period h, which clocks every stage (the trajectory's samples, the measurements, the
+trackers' steps, the closed loop's camera), is ``frames.period_s`` (:func:`frame_period`); the
+``scenario`` section is the paper's wall path alone. A key that moved (:data:`MOVED`) is refused
+with one line naming its new place.
 """
 
 from __future__ import annotations
@@ -30,6 +35,15 @@ DEFAULT_CONFIG = REPO / "config" / "config.yaml"
 SCHEMA = REPO / "config" / "schema.yaml"
 #: The trackers' part of the schema, generated from the registry (``python -m aptrack schema``).
 TRACKERS_SCHEMA = REPO / "config" / "trackers.schema.yaml"
+
+
+#: Keys that moved: an old config still setting one is told where it went (key: new key, why).
+MOVED = {
+    "scenario.h": (
+        "frames.period_s",
+        "the frame period clocks every stage and trajectory, not only the wall's",
+    ),
+}
 
 
 class ConfigError(ValueError):
@@ -56,6 +70,51 @@ def _check_finite(node: Any, path: tuple = ()) -> None:
     elif isinstance(node, list):
         for i, v in enumerate(node):
             _check_finite(v, (*path, i))
+
+
+def frame_period(cfg: Mapping[str, Any]) -> float:
+    """The frame period h, s (``frames.period_s``): every stage's sampling period.
+
+    Parameters
+    ----------
+    cfg
+        A validated config.
+
+    Returns
+    -------
+    float
+        The camera's frame period, at which every trajectory is sampled and every tracker steps.
+    """
+    return float(cfg["frames"]["period_s"])
+
+
+def experiment_duration(cfg: Mapping[str, Any]) -> float:
+    """The length of the trajectory Tab. 1 and its studies run on, s (frames times h).
+
+    That trajectory is the paper's wall path (``scenario``), sampled at t = 0, h, ...: its
+    ``round(scenario.duration_s / h)`` frames cover that many periods, as
+    :attr:`aptrack.trajectory.Trajectory.duration` counts them. The checks of what runs on
+    Tab. 1's runs (a blackout, the hand-over study's window) read this, not the wall's key.
+    """
+    h = frame_period(cfg)
+    return round(float(cfg["scenario"]["duration_s"]) / h) * h
+
+
+def moved_key(key: str) -> ConfigError | None:
+    """The error for a dotted key that moved (:data:`MOVED`), or None for any other key."""
+    if key not in MOVED:
+        return None
+    new, why = MOVED[key]
+    return ConfigError(key, f"moved to {new} ({why}): set {new} instead")
+
+
+def _check_moved(cfg: Mapping[str, Any]) -> None:
+    for key in MOVED:
+        node: Any = cfg
+        for part in key.split("."):
+            node = node.get(part) if isinstance(node, Mapping) else None
+        if node is not None:
+            raise moved_key(key)
 
 
 @cache
@@ -128,6 +187,7 @@ def validate(cfg: Any) -> dict:
     """
     if not isinstance(cfg, Mapping):
         raise ConfigError("<root>", f"expected a mapping of keys, got {type(cfg).__name__}")
+    _check_moved(cfg)
     _check_finite(cfg)
     validator = _validator()
     plain = {k: v for k, v in cfg.items() if k != "_sweep_point"}
@@ -147,11 +207,13 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
             f"segment durations add up to {total:g} s, not scenario.duration_s = "
             f"{scn['duration_s']:g} s",
         )
-    steps = scn["duration_s"] / scn["h"]
+    # The wall path is sampled at the frames: its duration must hold a whole number of them.
+    steps = scn["duration_s"] / frame_period(cfg)
     if not math.isclose(steps, round(steps), rel_tol=1e-9) or round(steps) < 10:
         raise ConfigError(
-            "scenario.h",
-            f"duration_s / h = {steps:g} must be a whole number of samples, at least 10",
+            "frames.period_s",
+            f"scenario.duration_s / period_s = {steps:g} must be a whole number of frames, "
+            "at least 10",
         )
     for where, params in [("trackers", cfg["trackers"])] + [
         (f"variants.{name}", v) for name, v in cfg["variants"].items()
@@ -192,7 +254,9 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
 
             baselines.check(cfg)
     if round(steps) > 10**8:
-        raise ConfigError("scenario.h", f"duration_s / h = {steps:g} samples is beyond 1e8")
+        raise ConfigError(
+            "frames.period_s", f"scenario.duration_s / period_s = {steps:g} frames is beyond 1e8"
+        )
 
 
 def _check_airborne(cfg: Mapping[str, Any]) -> None:
@@ -251,8 +315,11 @@ def _check_sensor(cfg: Mapping[str, Any]) -> None:
             raise ConfigError(f"airborne.handover.variants[{i}]", f"{v!r} is not in loop.variants")
     if study["runs"] > cfg["monte_carlo"]["runs"]:
         raise ConfigError("airborne.handover.runs", "more runs than monte_carlo.runs")
-    if study["duration_s"] > cfg["scenario"]["duration_s"]:
-        raise ConfigError("airborne.handover.duration_s", "longer than scenario.duration_s")
+    if study["duration_s"] > experiment_duration(cfg) * (1 + 1e-9):
+        raise ConfigError(
+            "airborne.handover.duration_s",
+            f"longer than Tab. 1's trajectory ({experiment_duration(cfg):g} s), which it runs on",
+        )
     for name, overrides in study["cases"].items():
         for key in overrides:
             if not key.startswith("loop."):
@@ -289,7 +356,7 @@ def _check_tuning(cfg: Mapping[str, Any]) -> None:
 
 def _check_bounds(cfg: Mapping[str, Any], where: str, params: Mapping[str, Any]) -> None:
     """The (a, b) bounds of a tracker's parameters: ordered, and a stable transition at h."""
-    h = cfg["scenario"]["h"]
+    h = frame_period(cfg)
     for key in ("a_bounds", "b_bounds"):
         bounds = params.get(key)
         if bounds is not None and not bounds[0] <= bounds[1]:
@@ -321,18 +388,18 @@ def _check_declared(where: str, spec: Mapping[str, Any]) -> None:
 
 def _check_fault_models(cfg: Mapping[str, Any], where: str, faults: Mapping[str, Any]) -> None:
     """What the schema cannot say of a ``measurement.faults`` mapping (``where`` names it)."""
-    scn = cfg["scenario"]
     blackout = faults.get("blackout")
     if blackout is not None:
+        # The faults act on Tab. 1's runs: its trajectory's length and frames bound them.
         start, length = float(blackout["start_s"]), float(blackout["duration_s"])
-        end, total, hold = start + length, float(scn["duration_s"]), cfg["metrics"]["hold_s"]
+        end, total, hold = start + length, experiment_duration(cfg), cfg["metrics"]["hold_s"]
         if end + hold > total * (1 + 1e-9):
             raise ConfigError(
                 f"{where}.blackout",
                 f"ends at {end:g} s, but the run ({total:g} s) must go on for metrics.hold_s = "
                 f"{hold:g} s after it (the time to re-acquire in)",
             )
-        h = float(scn["h"])
+        h = frame_period(cfg)
         first = math.ceil(start / h - 1e-9)
         if first * h >= end - 1e-9 * h:
             raise ConfigError(
@@ -488,6 +555,7 @@ def sweep_track_key(point: Mapping[str, Any], variant: str) -> str:
     method = spec.pop("method")
     what = {
         "seed": point["seed"],
+        "frames": point["frames"],
         "scenario": point["scenario"],
         "measurement": point["measurement"],
         "runs": point["monte_carlo"]["runs"],
@@ -519,6 +587,7 @@ def _check_points(cfg: Mapping[str, Any], section: str, sweeps: Mapping[str, Any
     for name, points in sweeps.items():
         for i, overrides in enumerate(points):
             where = f"{section}.{name}[{i}]"
+            _check_override_keys(where, overrides)
             try:
                 point = apply_overrides(cfg, overrides)
             except (KeyError, TypeError) as exc:
@@ -527,6 +596,14 @@ def _check_points(cfg: Mapping[str, Any], section: str, sweeps: Mapping[str, Any
                 validate({**point, "_sweep_point": True})
             except ConfigError as err:
                 raise ConfigError(where, f"{err.key}: {err.problem}") from None
+
+
+def _check_override_keys(where: str, overrides: Mapping[str, Any]) -> None:
+    """An override of a key that moved names the key's new place."""
+    for key in overrides:
+        err = moved_key(str(key))
+        if err is not None:
+            raise ConfigError(where, f"{err.key}: {err.problem}")
 
 
 def _parse(text: str) -> Any:

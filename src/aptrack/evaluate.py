@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from . import metrics
+from .config import frame_period
 
 INDICATORS = ("error_margin", "rmse", "response_time", "lose_tracking")
 #: After a blackout: the time to re-acquire, and whether the run re-acquired at all.
@@ -330,7 +331,7 @@ def ratios_against(
     """
     axis = axis or cfg["metrics"]["tab1_axis"]
     variants = [v for v in (variants or per_run) if v != reference]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     rows = []
     for v in variants:
         pair = {v: {axis: per_run[v][axis]}, reference: {axis: per_run[reference][axis]}}

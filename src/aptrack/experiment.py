@@ -105,7 +105,7 @@ def run_variant(
                 f"variants.{variant}.{tuned[0]}", "'tuned' needs the tuning stage's file"
             )
         params.update(tuned_values(tuning, variant))
-    h = float(cfg["scenario"]["h"])
+    h = config_mod.frame_period(cfg)
     seed = tracker_seed(cfg) if start == 0 else Runs(tracker_seed(cfg), start)
     return method, trackers.track(z, h, method, seed=seed, **params)
 
@@ -146,7 +146,7 @@ def held_out_rmse(
 ) -> float:
     """Mean ``metrics.tab1_axis`` RMSE over the held-out runs ``data`` (mrad) of one setting."""
     axis = cfg["metrics"]["tab1_axis"]
-    res = trackers.track(data["z"], float(cfg["scenario"]["h"]), method, **params)
+    res = trackers.track(data["z"], config_mod.frame_period(cfg), method, **params)
     err = evaluate_mod.tracking_errors(data["truth"], res.predicted)
     ind = evaluate_mod.run_indicators({axis: err[axis]}, data["t"], cfg)[axis]
     return float(np.mean(ind["rmse"]) * 1e3)
@@ -237,7 +237,7 @@ def ratio_rows(
     extra: Mapping[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """The paired ratios numerator / denominator of every pair, every axis and indicator."""
-    h = float(cfg["scenario"]["h"])
+    h = config_mod.frame_period(cfg)
     return [r for num, den in pairs for r in evaluate_mod.ratios(per_run, cfg, num, den, h, extra)]
 
 
@@ -310,7 +310,7 @@ def closed_loop(
     noise = np.where(np.isfinite(z), z - truth[None], np.nan)
     return loop.simulate(
         az,
-        float(cfg["scenario"]["h"]),
+        config_mod.frame_period(cfg),
         method,
         seed=tracker_seed(cfg),
         elevation=el,

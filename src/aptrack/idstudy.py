@@ -38,7 +38,7 @@ import numpy as np
 
 from . import evaluate as evaluate_mod
 from . import experiment, identify, model, modelpaths, realmotion, trackers, unbiased
-from .config import ConfigError
+from .config import ConfigError, frame_period
 from .store import read_csv, save_csv, save_npz
 
 #: Where :func:`section`'s answer (figure and verdict) ends and its numbers begin.
@@ -87,7 +87,7 @@ def check(cfg: Mapping[str, Any]) -> None:
     from .config import _check_bounds, _check_declared
 
     sec = cfg["identification"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     for name, spec in variants(cfg).items():
         where = f"identification.variants.{name}"
         if "method" not in spec:
@@ -147,7 +147,7 @@ def control_series(cfg: Mapping[str, Any], seed: np.random.SeedSequence) -> dict
     scales the same draws, so that the levels are paired.
     """
     c = cfg["identification"]["control"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     n = round(c["duration_s"] / h)
     runs = int(c["runs"])
     init, noise = seed.spawn(2)
@@ -178,7 +178,7 @@ def bias_rows(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
     """
     sec = cfg["identification"]
     c = sec["control"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     data = control_series(cfg, realmotion.noise_seed(int(cfg["seed"]), "identification/control"))
     rows = []
     for stride in sec["strides"]:
@@ -244,7 +244,7 @@ def join_rows(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
     guard or bounds when, and only when, the straddling rows are in.
     """
     sec = cfg["identification"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     rows = []
     for name, spec in sec["paths"].items():
         if spec["kind"] == "wall":
@@ -321,7 +321,7 @@ def run_path(
     (``<variant>`` (2, T, 2)), the path's ``t``, ``truth`` and, for model paths, ``params``.
     """
     sec = cfg["identification"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     data = path_measurements(cfg, name)
     t, truth, z = data["t"], data["truth"], data["z"]
     predictions, series = {}, {"t": t, "truth": truth, "starts": data["starts"]}
@@ -479,7 +479,7 @@ def stencil_rows(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
     A variant whose rows span a segment or more has no row inside a later segment: what it
     identifies there is the join's (a, b), whatever its estimator.
     """
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     out = []
     for name, spec in variants(cfg).items():
         method, params = tracker_options(cfg, spec)
@@ -518,7 +518,7 @@ def section(
     """The report's identification section (HTML), from the job's files."""
     folder = Path(folder)
     axis = cfg["metrics"]["tab1_axis"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     ratios = [
         r for r in read_csv(folder / "ratios.csv")
         if r["axis"] == axis and r["indicator"] == "rmse"

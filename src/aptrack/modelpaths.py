@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from . import model, scenario, trajectory
+from .config import frame_period
 
 #: Elevation about which the model paths move, rad: a line of sight 0.3 rad above the horizon,
 #: so cos(E) in the radial error is that of a typical tracking geometry, not 1.
@@ -82,9 +83,8 @@ def jerk_path(duration_s: float, segment_s: float, jerk: float, h: float):
 
 def wall_path(cfg: Mapping[str, Any], window_s: tuple[float, float], rate_scale: float):
     """The paper's path in ``window_s`` = (start, duration), angles scaled about the first."""
-    return window(
-        trajectory.from_scenario(scenario.build(cfg["scenario"])), window_s, rate_scale
-    )
+    wall = trajectory.from_scenario(scenario.build(cfg["scenario"], frame_period(cfg)))
+    return window(wall, window_s, rate_scale)
 
 
 def window(traj: trajectory.Trajectory, window_s: tuple[float, float], rate_scale: float):
@@ -113,7 +113,7 @@ def build(cfg: Mapping[str, Any], spec: Mapping[str, Any]) -> dict[str, np.ndarr
 
     ``params`` (the true (a, b) per axis and sample) is absent for a wall path.
     """
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     kind = spec["kind"]
     if kind == "singer":
         out = singer_path(

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from . import report, store
+from .config import frame_period
 from .report import HTML, table, with_ci
 
 #: What the report's own elements look like: folded parts and figures, in nbconvert's page.
@@ -100,7 +101,7 @@ class Context:
 
         self.config_path = config_path or report.config_path()
         self.cfg = config.load(self.config_path)
-        self.h = float(self.cfg["scenario"]["h"])
+        self.h = frame_period(self.cfg)
         self.axis = self.cfg["metrics"]["tab1_axis"]
         self.fov = float(self.cfg["metrics"]["fov_mrad"])
         self.runs = int(self.cfg["monte_carlo"]["runs"])
@@ -290,7 +291,7 @@ def rls_memory(cfg: Mapping[str, Any]) -> dict[str, float]:
     from . import trackers
 
     t = cfg["trackers"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     p0 = trackers.rls_prior_cov(t["rls_prior_std"], t["meas_std"], h)
     cap = float(t["rls_windup_factor"]) * float(np.max(np.diag(p0)))
     nominal = 1.0 / (1.0 - float(t["forgetting"]))
@@ -302,7 +303,7 @@ def rls_memory_text(cfg: Mapping[str, Any]) -> str:
     """What the forgetting factor and the wind-up guard leave of the identification's memory."""
     m = rls_memory(cfg)
     r = cfg["trackers"]["forgetting"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     text = (
         f"**The identification's memory.** The forgetting factor r = {r:g} alone would give a "
         f"memory of 1/(1 - r) = {m['nominal_rows']:.0f} rows ({m['nominal_rows'] * h:g} s); "

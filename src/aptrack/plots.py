@@ -30,8 +30,9 @@ plt.rcParams["svg.hashsalt"] = "aptrack"
 SEGMENT_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#F0E442")
 
 
-def _mark_segments(ax, starts: Iterable[float]) -> None:
-    for s in list(starts)[1:]:
+def mark_segments(ax, starts: Iterable[float] | None) -> None:
+    """Dotted lines at the joins (every start but the first); None: an unmarked trajectory."""
+    for s in list(starts if starts is not None else [])[1:]:
         ax.axvline(s, color="0.6", lw=0.8, ls=":", zorder=0)
 
 
@@ -88,7 +89,7 @@ def fig3_trajectory(scn: Scenario) -> Figure:
     ax_wall.grid(alpha=0.3)
     ax_wall.legend(fontsize=8, loc="best")
     for ax, name in ((ax_az, "azimuth A"), (ax_el, "elevation E")):
-        _mark_segments(ax, scn.segment_starts)
+        mark_segments(ax, scn.segment_starts)
         ax.set_ylabel(f"{name} / deg")
         ax.grid(alpha=0.3)
     ax_az.set_title("angles seen by the tracking system, eq. (15)")
@@ -103,7 +104,9 @@ TRACKER_STYLE = {
 }
 
 
-def fig4_tracking_error(bands: dict, segment_starts: Iterable[float], fov: float) -> Figure:
+def fig4_tracking_error(
+    bands: dict, segment_starts: Iterable[float] | None, fov: float
+) -> Figure:
     """Fig. 4: tracking error against time in azimuth and pitch, for both of Tab. 1's trackers.
 
     Parameters
@@ -113,7 +116,8 @@ def fig4_tracking_error(bands: dict, segment_starts: Iterable[float], fov: float
         and axis in ``azimuth``, ``elevation``, ``{tracker}_{axis}_run`` (the representative run,
         the one of median RMSE), ``_median``, ``_p05`` and ``_p95`` (over runs), rad.
     segment_starts
-        Segment start times, s (joins are marked).
+        The trajectory's segment start times, s (its joins are marked), or None for a
+        trajectory without marks.
     fov
         Field of view (lock radius), rad; drawn as +-fov.
 
@@ -160,7 +164,7 @@ def fig4_tracking_error(bands: dict, segment_starts: Iterable[float], fov: float
                     )
             for sign in (-1, 1):
                 ax.axhline(sign * 1e3 * fov, color="k", lw=0.8, ls="--")
-            _mark_segments(ax, segment_starts)
+            mark_segments(ax, segment_starts)
             ax.grid(alpha=0.3)
             ax.set_ylabel(f"{name} error / mrad")
             ax.set_title(
@@ -171,9 +175,10 @@ def fig4_tracking_error(bands: dict, segment_starts: Iterable[float], fov: float
         ax.set_xlabel("t / s")
     axes[0, 0].legend(fontsize=8, loc="upper right")
     axes[0, 1].legend(fontsize=8, loc="upper right")
+    joins = segment_starts is not None and len(list(segment_starts)) > 1
     fig.suptitle(
         f"tracking error (truth - one-step prediction); dashed: the +-{1e3 * fov:g} mrad"
-        " field of view; dotted: segment joins",
+        f" field of view{'; dotted: segment joins' if joins else ''}",
         fontsize=10,
     )
     return fig
@@ -213,7 +218,7 @@ def fig_identification(
             if row == 0:
                 for bound in a_bounds:
                     ax.axhline(bound, color="k", lw=0.8, ls="--")
-            _mark_segments(ax, segment_starts)
+            mark_segments(ax, segment_starts)
             ax.set_ylabel(param)
             ax.set_title(f"{axis}: identified {param.split()[0]}", fontsize=10)
             ax.grid(alpha=0.3)

@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from .plots import plt
+from .plots import mark_segments, plt
 
 COLOURS = ("#D55E00", "#0072B2", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000")
 #: The y range of the signed panels, in FOVs: linear inside, logarithmic beyond (divergence).
@@ -28,6 +28,7 @@ def error_figure(
     stats: Mapping[str, float] | None = None,
     closed: Mapping[str, np.ndarray] | None = None,
     closed_variants: Sequence[str] = (),
+    segment_starts: Sequence[float] | None = None,
 ) -> Figure:
     """Tracking error against time on one trajectory: azimuth, elevation and radial.
 
@@ -46,6 +47,8 @@ def error_figure(
         Its :func:`aptrack.trajectory.statistics`, shown in the title when given.
     closed, closed_variants
         The closed loop's bands (the pointing error) and its trackers: a second column.
+    segment_starts
+        The trajectory's segment marks, s (its joins are drawn dotted), or None for none.
 
     Returns
     -------
@@ -88,6 +91,7 @@ def error_figure(
                 for sign in (-1, 1):
                     ax.axhline(sign * fov_mrad, color="k", lw=0.8, ls="--")
                 ax.set_ylabel(f"{'pitch' if axis == 'elevation' else axis} error / mrad")
+            mark_segments(ax, segment_starts)
             ax.grid(alpha=0.3)
         axes[0].set_title(label, fontsize=9)
         axes[-1].set_xlabel("t / s")

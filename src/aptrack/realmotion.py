@@ -36,7 +36,7 @@ import numpy as np
 
 from . import evaluate as evaluate_mod
 from . import experiment, trajectory
-from .config import ConfigError
+from .config import ConfigError, frame_period
 
 #: Error beyond which a run counts as diverged, in fields of view (module docstring).
 DIVERGED_FOV = 10.0
@@ -72,7 +72,7 @@ def sections(
     ``real_motion.runs``) and a ``variant``'s definition. Another trajectory's entry is never
     in it, so changing or adding one reruns only its own jobs.
     """
-    out: dict[str, Any] = {"h": cfg["scenario"]["h"]}
+    out: dict[str, Any] = {"h": frame_period(cfg)}
     if name is not None:
         out["trajectory"] = entry(cfg, name)
     for key in keys:
@@ -167,9 +167,10 @@ def build(cfg: Mapping[str, Any], name: str) -> dict[str, np.ndarray]:
     dict
         ``t``, ``azimuth``, ``elevation`` (T,), rad and s; ``statistics`` (K,) and
         ``statistics_names`` (K,) (:func:`aptrack.trajectory.statistics`, plus the keyhole's
-        for a pass); ``source`` the provenance as JSON; ``segment_starts`` where marked.
+        for a pass); ``source`` the provenance as JSON; ``segment_starts`` where marked
+        (:func:`aptrack.trajectory.from_arrays` reads the trajectory back).
     """
-    traj = trajectory.load(entry(cfg, name), float(cfg["scenario"]["h"]), name)
+    traj = trajectory.load(entry(cfg, name), frame_period(cfg), name)
     stats = trajectory.statistics(traj)
     for key, value in trajectory.keyhole(traj).items():
         stats.setdefault(f"keyhole_{key}", value)
@@ -343,7 +344,7 @@ def diagnose(
     trajectory's own ``accel_change_q_max`` and ``jerk_max`` (the larger axis' largest |third
     derivative|, rad/s^3, central differences).
     """
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     fov = float(cfg["metrics"]["fov_mrad"]) * 1e-3
     t = data["t"]
     truth = {"azimuth": data["azimuth"], "elevation": data["elevation"]}
@@ -495,7 +496,7 @@ def second_method(cfg: Mapping[str, Any], name: str, data: Mapping[str, np.ndarr
     second = next(m for m in trajectory.INTERPOLATIONS if m != src["interpolation"])
     spec = {k: v for k, v in entry(cfg, name).items() if k != "window_rule"}
     spec.update(interpolation=second, window_s=[float(x) for x in src["window_s"]])
-    return trajectory.load(spec, float(cfg["scenario"]["h"]), name)
+    return trajectory.load(spec, frame_period(cfg), name)
 
 
 def interpolation_comparison(
@@ -520,7 +521,7 @@ def interpolation_comparison(
     runs = int(section["runs"])
     axis = cfg["metrics"]["tab1_axis"]
     fov = float(cfg["metrics"]["fov_mrad"]) * 1e-3
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     alt = second_method(cfg, name, data)
     truth = meas["truth"]
     other = np.stack([alt.azimuth, alt.elevation])

@@ -217,21 +217,23 @@ def segment_labels(cfg: Mapping[str, Any]) -> tuple[str, ...]:
     )
 
 
-def build(cfg: Mapping[str, Any]) -> Scenario:
-    """Sample the maneuver of the ``scenario`` config section at the tracker's period.
+def build(cfg: Mapping[str, Any], h: float) -> Scenario:
+    """Sample the maneuver of the ``scenario`` config section at the frame period.
 
     Parameters
     ----------
     cfg
-        The validated ``scenario`` section: ``h`` (s), ``duration_s``, ``speed_m_s``,
-        ``start_m`` (y, z), ``heading_deg``, ``geometry`` (``L_m``, ``Z1_m``), ``segments``.
+        The validated ``scenario`` section: ``duration_s``, ``speed_m_s``, ``start_m`` (y, z),
+        ``heading_deg``, ``geometry`` (``L_m``, ``Z1_m``), ``segments``.
+    h
+        The frame period, s (the config's ``frames.period_s``: the camera's, not the wall's).
 
     Returns
     -------
     Scenario
         Samples at t = 0, h, ..., duration - h (T = duration / h samples).
     """
-    h = float(cfg["h"])
+    h = float(h)
     n = round(float(cfg["duration_s"]) / h)
     t = np.arange(n) * h
     segments = segments_from_config(cfg)

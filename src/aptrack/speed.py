@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from . import trackers
+from .config import frame_period
 
 _WORK = 20_000_000  # particle-steps per timing, at most (about 0.2 s)
 #: The clock of every figure here (module docstring).
@@ -67,7 +68,7 @@ def cost_table(
     """
     from .experiment import variant_spec as tracker_params
 
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     rows = []
     for variant in variants:
         method, params = tracker_params(cfg, variant)
@@ -111,7 +112,7 @@ def trajectory_costs(
     Parameters
     ----------
     cfg
-        The config (the variant's options, ``scenario.h``).
+        The config (the variant's options, ``frames.period_s``).
     series
         ``{trajectory: (R, 2, T) measurements}``.
     steps, runs
@@ -127,7 +128,7 @@ def trajectory_costs(
     from .experiment import variant_spec
 
     method, params = variant_spec(cfg, variant)
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     n = int(params["n_particles"])
     rows = []
     for name, z in series.items():

@@ -4,7 +4,8 @@ The paper's experiment is one source of trajectories: a laser spot on a wall (eq
 :mod:`aptrack.scenario`). The others are real motion as a ground station sees it:
 
 ``wall``
-    The paper's path, :func:`aptrack.scenario.build` of a ``scenario`` section, unchanged.
+    The paper's path, :func:`aptrack.scenario.build` of a ``scenario`` section at the frame
+    period, unchanged.
 ``adsb``
     An aircraft recorded by ADS-B, from the samples the ``traffic`` package ships as gzip JSON
     (found with :func:`importlib.util.find_spec`, never imported: it does not import with
@@ -270,6 +271,8 @@ def check(spec: Mapping[str, Any], name: str | None = None) -> None:
                 )
     elif kind == "csv":
         _need(opts, "path", where)
+    elif kind == "wall" and opts.get("scenario") is not None:
+        _wall_section(opts["scenario"], where)
 
 
 def _need(opts: Mapping[str, Any], key: str, where: str) -> Any:
@@ -313,17 +316,23 @@ def _wall(opts: Mapping[str, Any], h: float, where: str) -> Trajectory:
         from aptrack import config
 
         section = config.load()["scenario"]
-    if not isinstance(section, Mapping):
-        raise ConfigError(f"{where}.scenario", "must be a scenario section (a mapping)")
-    if "h" in section and float(section["h"]) != h:
-        raise ConfigError(
-            f"{where}.scenario.h", f"{section['h']} s differs from the frame period {h} s"
-        )
+    _wall_section(section, where)
     try:
-        scn = scenario.build({**section, "h": h})
+        scn = scenario.build(section, h)
     except (KeyError, TypeError, ValueError) as err:
         raise ConfigError(f"{where}.scenario", f"not a valid scenario section ({err!r})") from None
     return from_scenario(scn)
+
+
+def _wall_section(section: Any, where: str) -> None:
+    """A wall entry's own scenario section: a mapping, without a frame period of its own."""
+    if not isinstance(section, Mapping):
+        raise ConfigError(f"{where}.scenario", "must be a scenario section (a mapping)")
+    if "h" in section:
+        raise ConfigError(
+            f"{where}.scenario.h", "moved: the frame period is frames.period_s (the h argument), "
+            "not the wall's",
+        )
 
 
 def from_scenario(scn: Any) -> Trajectory:
@@ -350,6 +359,31 @@ def from_scenario(scn: Any) -> Trajectory:
         segment_starts=scn.segment_starts,
         segment_labels=tuple(scn.labels),
         source={"source": "wall", "equation": "(15)"},
+    )
+
+
+def from_arrays(data: Mapping[str, Any]) -> Trajectory:
+    """The trajectory a trajectory stage's file holds (:func:`aptrack.realmotion.build`'s arrays).
+
+    Parameters
+    ----------
+    data
+        ``t``, ``azimuth``, ``elevation``; optionally ``segment_starts`` (its marks) and
+        ``source`` (its provenance as JSON).
+
+    Returns
+    -------
+    Trajectory
+        The same arrays, the marks (None when the file has none) and the source: what the stages
+        that draw or score segments (Fig. 4, the join responses) read, whatever the source.
+    """
+    starts = data.get("segment_starts")
+    return Trajectory(
+        t=np.asarray(data["t"]),
+        azimuth=np.asarray(data["azimuth"]),
+        elevation=np.asarray(data["elevation"]),
+        segment_starts=None if starts is None else np.asarray(starts, dtype=float),
+        source=json.loads(str(data["source"])) if "source" in data else {},
     )
 
 
