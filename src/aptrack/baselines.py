@@ -37,7 +37,7 @@ import numpy as np
 
 from . import evaluate as evaluate_mod
 from . import experiment, report, trackers
-from .config import frame_period
+from .configbase import frame_period
 
 #: The indicators the paper-row distance runs over: all four of Tab. 1.
 ROW_INDICATORS = evaluate_mod.INDICATORS
@@ -70,7 +70,7 @@ def check(cfg: Mapping[str, Any]) -> None:
     tracker declares, every value within the option's schema; a variant's ``tuned`` options
     are all swept (the sweep runs no tuning). (``runs`` beyond Tab. 1's: all of Tab. 1's.)
     """
-    from .config import ConfigError
+    from .configbase import ConfigError
 
     for name, spec in cfg["baselines"]["sweeps"].items():
         where = f"baselines.sweeps.{name}"

@@ -30,8 +30,24 @@ import jsonschema
 import jsonschema.exceptions
 import yaml
 
-REPO = Path(__file__).resolve().parents[2]
-DEFAULT_CONFIG = REPO / "config" / "config.yaml"
+from .configbase import (
+    DEFAULT_CONFIG,
+    REPO,
+    ConfigError,
+    apply_overrides,
+    check_bounds,
+    check_declared,
+    config_hash,
+    describe_paths,  # noqa: F401 (re-exported: config.describe_paths is the report's)
+    dotted_key,
+    experiment_duration,
+    frame_period,
+    merge,
+    parse_yaml,
+    read_file,
+    split_paths,
+)
+
 SCHEMA = REPO / "config" / "schema.yaml"
 #: The trackers' part of the schema, generated from the registry (``python -m aptrack schema``).
 TRACKERS_SCHEMA = REPO / "config" / "trackers.schema.yaml"
@@ -46,58 +62,15 @@ MOVED = {
 }
 
 
-class ConfigError(ValueError):
-    """A configuration problem; ``str(err)`` is the one line shown to the user."""
-
-    def __init__(self, key: str, problem: str):
-        self.key, self.problem = key, problem
-        super().__init__(f"config error: {key}: {problem}")
-
-
-def _key(path: Any) -> str:
-    out = ""
-    for part in path:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out or "<root>"
-
-
 def _check_finite(node: Any, path: tuple = ()) -> None:
     if isinstance(node, float) and not math.isfinite(node):
-        raise ConfigError(_key(path), f"non-finite number {node!r} is not allowed")
+        raise ConfigError(dotted_key(path), f"non-finite number {node!r} is not allowed")
     if isinstance(node, Mapping):
         for k, v in node.items():
             _check_finite(v, (*path, k))
     elif isinstance(node, list):
         for i, v in enumerate(node):
             _check_finite(v, (*path, i))
-
-
-def frame_period(cfg: Mapping[str, Any]) -> float:
-    """The frame period h, s (``frames.period_s``): every stage's sampling period.
-
-    Parameters
-    ----------
-    cfg
-        A validated config.
-
-    Returns
-    -------
-    float
-        The camera's frame period, at which every trajectory is sampled and every tracker steps.
-    """
-    return float(cfg["frames"]["period_s"])
-
-
-def experiment_duration(cfg: Mapping[str, Any]) -> float:
-    """The length of the trajectory Tab. 1 and its studies run on, s (frames times h).
-
-    That trajectory is the paper's wall path (``scenario``), sampled at t = 0, h, ...: its
-    ``round(scenario.duration_s / h)`` frames cover that many periods, as
-    :attr:`aptrack.trajectory.Trajectory.duration` counts them. The checks of what runs on
-    Tab. 1's runs (a blackout, the hand-over study's window) read this, not the wall's key.
-    """
-    h = frame_period(cfg)
-    return round(float(cfg["scenario"]["duration_s"]) / h) * h
 
 
 def moved_key(key: str) -> ConfigError | None:
@@ -120,7 +93,7 @@ def _check_moved(cfg: Mapping[str, Any]) -> None:
 @cache
 def schema() -> dict:
     """The JSON Schema of the config, read from ``config/schema.yaml``."""
-    return _parse(SCHEMA.read_text())
+    return parse_yaml(SCHEMA.read_text())
 
 
 @cache
@@ -128,7 +101,7 @@ def _validator() -> jsonschema.Draft202012Validator:
     """The schema's validator, its references into the trackers' file resolved."""
     from referencing import Registry, Resource
 
-    trackers_part = Resource.from_contents(_parse(TRACKERS_SCHEMA.read_text()))
+    trackers_part = Resource.from_contents(parse_yaml(TRACKERS_SCHEMA.read_text()))
     registry = Registry().with_resource(TRACKERS_SCHEMA.resolve().as_uri(), trackers_part)
     root = {**schema(), "$id": SCHEMA.resolve().as_uri()}
     return jsonschema.Draft202012Validator(root, registry=registry)
@@ -152,17 +125,17 @@ def _schema_error(err: jsonschema.exceptions.ValidationError) -> ConfigError:
     if err.validator in ("additionalProperties", "unevaluatedProperties"):
         names = re.findall(r"'([^']*)'", err.message)
         extra = [n for n in names if n in err.instance] or ["?"]
-        return ConfigError(_key([*path, extra[0]]), "unknown key")
+        return ConfigError(dotted_key([*path, extra[0]]), "unknown key")
     if err.validator == "required":
         missing = re.match(r"'([^']*)'", err.message)
         name = missing.group(1) if missing else "?"
-        return ConfigError(_key([*path, name]), "required key is missing")
+        return ConfigError(dotted_key([*path, name]), "required key is missing")
     if err.validator == "not" and path:
-        return ConfigError(_key(path), f"{err.instance!r} is not allowed here")
+        return ConfigError(dotted_key(path), f"{err.instance!r} is not allowed here")
     message = err.message.replace("\n", " ")
     if len(message) > 200:
         message = message[:200] + "..."
-    return ConfigError(_key(path), message)
+    return ConfigError(dotted_key(path), message)
 
 
 def validate(cfg: Any) -> dict:
@@ -216,9 +189,9 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
     for where, params in [("trackers", cfg["trackers"])] + [
         (f"variants.{name}", v) for name, v in cfg["variants"].items()
     ]:
-        _check_bounds(cfg, where, params)
+        check_bounds(cfg, where, params)
     for name, spec in cfg["variants"].items():
-        _check_declared(f"variants.{name}", spec)
+        check_declared(f"variants.{name}", spec)
     _check_tuning(cfg)
     for name in ("rls_pf", "kalman"):
         if name not in cfg["variants"]:
@@ -352,38 +325,6 @@ def _check_tuning(cfg: Mapping[str, Any]) -> None:
             raise ConfigError(f"tuning.grids.{name}.{key}", f"{problem} variant {name!r}")
 
 
-def _check_bounds(cfg: Mapping[str, Any], where: str, params: Mapping[str, Any]) -> None:
-    """The (a, b) bounds of a tracker's parameters: ordered, and a stable transition at h."""
-    h = frame_period(cfg)
-    for key in ("a_bounds", "b_bounds"):
-        bounds = params.get(key)
-        if bounds is not None and not bounds[0] <= bounds[1]:
-            raise ConfigError(f"{where}.{key}", f"lower bound {bounds[0]} above upper {bounds[1]}")
-    bounds = params.get("a_bounds", cfg["trackers"]["a_bounds"])
-    # null: no bounds (eq. 10 literally); what a diverging model then does is measured.
-    upper = -math.inf if bounds is None else bounds[1]
-    if upper * h > 1.0:
-        raise ConfigError(
-            f"{where}.a_bounds",
-            f"upper bound {upper} 1/s times h = {h} s exceeds 1: the model would grow "
-            "by more than e per step and overflow",
-        )
-
-
-def _check_declared(where: str, spec: Mapping[str, Any]) -> None:
-    """A variant sets only options its tracker declares (the shared ones and its own)."""
-    from . import trackers
-
-    declared = trackers.entry(spec["method"]).all_options()
-    for key in spec:
-        if key != "method" and key not in declared:
-            raise ConfigError(
-                f"{where}.{key}",
-                f"not an option of tracker {spec['method']!r} (its options: "
-                f"{', '.join(sorted(declared))})",
-            )
-
-
 def _check_fault_models(cfg: Mapping[str, Any], where: str, faults: Mapping[str, Any]) -> None:
     """What the schema cannot say of a ``measurement.faults`` mapping (``where`` names it)."""
     blackout = faults.get("blackout")
@@ -430,12 +371,12 @@ def _check_faults(cfg: Mapping[str, Any]) -> None:
         where = f"faults.variants.{name}"
         if "method" not in spec:
             raise ConfigError(where, f"{name!r} is not a defined variant, so it needs a method")
-        _check_declared(where, spec)
+        check_declared(where, spec)
         for key in sorted(k for k, v in spec.items() if v == "tuned"):
             raise ConfigError(
                 f"{where}.{key}", "'tuned' is not available under the fault scenarios"
             )
-        _check_bounds(cfg, where, spec)
+        check_bounds(cfg, where, spec)
     for i, pair in enumerate(cfg["faults"]["ratios"]):
         for name in pair:
             if name not in cfg["faults"]["variants"]:
@@ -495,26 +436,6 @@ def _check_trajectories(cfg: Mapping[str, Any]) -> None:
 
         for name, spec in entries.items():
             trajectory.check(spec, name)
-
-
-def apply_overrides(cfg: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict:
-    """A deep copy of ``cfg`` with dotted keys (``trackers.forgetting``) set to new values.
-
-    Raises
-    ------
-    KeyError
-        If a dotted key does not name an existing key of the config.
-    """
-    out = json.loads(json.dumps(cfg))
-    for dotted, value in overrides.items():
-        node = out
-        *parents, last = dotted.split(".")
-        for part in parents:
-            node = node[part]
-        if last not in node and not (parents[:1] == ["variants"] and len(parents) == 2):
-            raise KeyError(dotted)
-        node[last] = value
-    return out
 
 
 def sweep_point(cfg: Mapping[str, Any], name: str, index: int) -> dict:
@@ -604,71 +525,6 @@ def _check_override_keys(where: str, overrides: Mapping[str, Any]) -> None:
             raise ConfigError(where, f"{err.key}: {err.problem}")
 
 
-def _parse(text: str) -> Any:
-    """YAML ``text``, parsed by libyaml where PyYAML has it.
-
-    Every job parses the config, and the pure-Python parser costs tens of ms a time; a syntax
-    error is re-parsed by the pure-Python parser, whose messages say what it expected.
-    """
-    loader = getattr(yaml, "CSafeLoader", None)
-    if loader is not None:
-        try:
-            return yaml.load(text, Loader=loader)
-        except yaml.YAMLError:
-            pass
-    return yaml.safe_load(text)
-
-
-def _read(path: str | Path) -> dict:
-    """Parse one config file (not yet validated)."""
-    path = Path(path)
-    name = str(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(name, f"cannot read the file ({exc.strerror})") from None
-    try:
-        cfg = _parse(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise ConfigError(name, f"YAML syntax error{where}: {problem}") from None
-    if cfg is None:
-        raise ConfigError(name, "the file is empty")
-    return cfg
-
-
-def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict:
-    """``over`` merged into a copy of ``base`` as Snakemake merges config files.
-
-    Mappings are merged key by key, recursively; any other value (a list included) replaces.
-    """
-    out = json.loads(json.dumps(base))
-    for key, value in over.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = merge(out[key], value)
-        else:
-            out[key] = json.loads(json.dumps(value))
-    return out
-
-
-def split_paths(spec: str | Path) -> list[Path]:
-    """The files of a config spec: one path, or several joined by ``os.pathsep``."""
-    return [Path(p) for p in str(spec).split(os.pathsep) if p]
-
-
-def describe_paths(spec: str | Path) -> str:
-    """The files of a config spec for a reader: relative to the repository where inside it."""
-    names = []
-    for p in split_paths(spec):
-        try:
-            names.append(str(p.resolve().relative_to(REPO)))
-        except ValueError:
-            names.append(p.name)
-    return " merged with ".join(names)
-
-
 def load(*paths: str | Path) -> dict:
     """Read and validate a config file, or several merged in order.
 
@@ -690,9 +546,9 @@ def load(*paths: str | Path) -> dict:
         If a file is missing, empty, not YAML, or the result is not a valid config.
     """
     files = [f for p in (paths or (DEFAULT_CONFIG,)) for f in split_paths(p)]
-    cfg = _read(files[0])
+    cfg = read_file(files[0])
     for f in files[1:]:
-        over = _read(f)
+        over = read_file(f)
         if not isinstance(over, Mapping) or not isinstance(cfg, Mapping):
             raise ConfigError(str(f), "expected a mapping of keys")
         cfg = merge(cfg, over)
@@ -714,12 +570,6 @@ def _validated_already(cfg: Any) -> bool:
         return config_hash(cfg) == stamp
     except (TypeError, ValueError):  # NaN or a value JSON cannot hold: validate() names it
         return False
-
-
-def config_hash(cfg: Mapping[str, Any]) -> str:
-    """SHA-256 of the resolved config in canonical JSON (sorted keys), for provenance."""
-    canon = json.dumps(cfg, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(canon.encode()).hexdigest()
 
 
 def section_json(cfg: Mapping[str, Any], *keys: str) -> str:
@@ -758,7 +608,7 @@ def reasons(path: str | Path = DEFAULT_CONFIG) -> dict[str, str]:
             if not value_text.strip():
                 stack.append((indent, key.strip()))
         if m["reason"] is not None:
-            out[_key(keypath)] = m["reason"].strip()
+            out[dotted_key(keypath)] = m["reason"].strip()
     return out
 
 

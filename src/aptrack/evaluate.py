@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from . import metrics
-from .config import frame_period
+from .configbase import frame_period
 
 INDICATORS = ("error_margin", "rmse", "response_time", "lose_tracking")
 #: After a blackout: the time to re-acquire, and whether the run re-acquired at all.

@@ -24,9 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from . import config as config_mod
+from . import configbase, measure, trackers
 from . import evaluate as evaluate_mod
-from . import measure, trackers
 from .rng import Runs
 from .store import read_csv
 
@@ -40,7 +39,7 @@ def variant_spec(cfg: Mapping[str, Any], variant: str) -> tuple[str, dict[str, A
         If the config defines no such variant.
     """
     if variant not in cfg["variants"]:
-        raise config_mod.ConfigError(
+        raise configbase.ConfigError(
             "variants", f"no variant named {variant!r}; defined: {sorted(cfg['variants'])}"
         )
     spec = dict(cfg["variants"][variant])
@@ -67,7 +66,7 @@ def tuned_values(path: str, variant: str) -> dict[str, float]:
         if r["variant"] == variant and r["chosen"] == "1"
     }
     if not chosen:
-        raise config_mod.ConfigError(
+        raise configbase.ConfigError(
             f"variants.{variant}", f"the tuning file {path} holds no chosen setting for it"
         )
     return chosen
@@ -101,11 +100,11 @@ def run_variant(
     tuned = tuned_options(params)
     if tuned:
         if not tuning:
-            raise config_mod.ConfigError(
+            raise configbase.ConfigError(
                 f"variants.{variant}.{tuned[0]}", "'tuned' needs the tuning stage's file"
             )
         params.update(tuned_values(tuning, variant))
-    h = config_mod.frame_period(cfg)
+    h = configbase.frame_period(cfg)
     seed = tracker_seed(cfg) if start == 0 else Runs(tracker_seed(cfg), start)
     return method, trackers.track(z, h, method, seed=seed, **params)
 
@@ -146,7 +145,7 @@ def held_out_rmse(
 ) -> float:
     """Mean ``metrics.tab1_axis`` RMSE over the held-out runs ``data`` (mrad) of one setting."""
     axis = cfg["metrics"]["tab1_axis"]
-    res = trackers.track(data["z"], config_mod.frame_period(cfg), method, **params)
+    res = trackers.track(data["z"], configbase.frame_period(cfg), method, **params)
     err = evaluate_mod.tracking_errors(data["truth"], res.predicted)
     ind = evaluate_mod.run_indicators({axis: err[axis]}, data["t"], cfg)[axis]
     return float(np.mean(ind["rmse"]) * 1e3)
@@ -237,7 +236,7 @@ def ratio_rows(
     extra: Mapping[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """The paired ratios numerator / denominator of every pair, every axis and indicator."""
-    h = config_mod.frame_period(cfg)
+    h = configbase.frame_period(cfg)
     return [r for num, den in pairs for r in evaluate_mod.ratios(per_run, cfg, num, den, h, extra)]
 
 
@@ -281,7 +280,7 @@ def run_closed(
         tuned = tuned_options(params)
         if tuned:
             if not tuning:
-                raise config_mod.ConfigError(
+                raise configbase.ConfigError(
                     f"variants.{variant}.{tuned[0]}", "'tuned' needs the tuning stage's file"
                 )
             params.update(tuned_values(tuning, variant))
@@ -310,7 +309,7 @@ def closed_loop(
     noise = np.where(np.isfinite(z), z - truth[None], np.nan)
     return loop.simulate(
         az,
-        config_mod.frame_period(cfg),
+        configbase.frame_period(cfg),
         method,
         seed=tracker_seed(cfg),
         elevation=el,

@@ -38,7 +38,7 @@ import numpy as np
 
 from . import evaluate as evaluate_mod
 from . import experiment, identify, model, modelpaths, realmotion, trackers, unbiased
-from .config import ConfigError, frame_period
+from .configbase import ConfigError, frame_period
 from .store import read_csv, save_csv, save_npz
 
 #: Where :func:`section`'s answer (figure and verdict) ends and its numbers begin.
@@ -84,7 +84,7 @@ def tracker_options(cfg: Mapping[str, Any], spec: Mapping[str, Any]) -> tuple[st
 
 def check(cfg: Mapping[str, Any]) -> None:
     """What the schema cannot say of the ``identification`` section (one-line ConfigError)."""
-    from .config import _check_bounds, _check_declared
+    from .configbase import check_bounds, check_declared
 
     sec = cfg["identification"]
     h = frame_period(cfg)
@@ -92,12 +92,12 @@ def check(cfg: Mapping[str, Any]) -> None:
         where = f"identification.variants.{name}"
         if "method" not in spec:
             raise ConfigError(where, f"{name!r} is not a defined variant, so it needs a method")
-        _check_declared(where, spec)
+        check_declared(where, spec)
         for key in sorted(k for k, v in spec.items() if v == "tuned"):
             raise ConfigError(f"{where}.{key}", "'tuned' is not available in this study")
         if trackers.entry(spec["method"]).needs_truth:
             raise ConfigError(where, f"{spec['method']!r} needs the truth, not measurements")
-        _check_bounds(cfg, where, spec)
+        check_bounds(cfg, where, spec)
     for i, pair in enumerate(sec["verdict"]):
         for name in pair:
             if name not in sec["variants"]:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from . import model, scenario, trajectory
-from .config import frame_period
+from .configbase import frame_period
 
 #: Elevation about which the model paths move, rad: a line of sight 0.3 rad above the horizon,
 #: so cos(E) in the radial error is that of a typical tracking geometry, not 1.

@@ -36,7 +36,7 @@ import numpy as np
 
 from . import evaluate as evaluate_mod
 from . import experiment, trajectory
-from .config import ConfigError, frame_period
+from .configbase import ConfigError, frame_period
 
 #: Error beyond which a run counts as diverged, in fields of view (module docstring).
 DIVERGED_FOV = 10.0
@@ -129,7 +129,7 @@ def closed_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
     The overrides are dotted ``loop.*`` keys (``{loop.sensor: two_stage}``): the trajectories'
     loop may differ from Tab. 1's, its trackers may not.
     """
-    from .config import apply_overrides
+    from .configbase import apply_overrides
 
     overrides = ((cfg.get("real_motion") or {}).get("closed") or {}).get("overrides") or {}
     return apply_overrides(cfg, overrides) if overrides else dict(cfg)

@@ -19,10 +19,10 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from . import config as config_mod
+from . import configbase
 from .store import read_csv
 
-PAPER_TAB1 = config_mod.REPO / "data" / "paper" / "tab1.csv"
+PAPER_TAB1 = configbase.REPO / "data" / "paper" / "tab1.csv"
 PACKAGES = (
     "aptrack",
     "numpy",
@@ -39,7 +39,7 @@ PACKAGES = (
 
 def config_path() -> Path:
     """The config the report describes: ``$APTRACK_CONFIG``, else the default."""
-    return Path(os.environ.get("APTRACK_CONFIG", config_mod.DEFAULT_CONFIG))
+    return Path(os.environ.get("APTRACK_CONFIG", configbase.DEFAULT_CONFIG))
 
 
 def paper_tab1(path: str | Path = PAPER_TAB1) -> list[dict[str, str]]:
@@ -81,7 +81,7 @@ def table(
 def _git(*args: str) -> str | None:
     try:
         res = subprocess.run(
-            ["git", *args], cwd=config_mod.REPO, capture_output=True, text=True, timeout=10
+            ["git", *args], cwd=configbase.REPO, capture_output=True, text=True, timeout=10
         )
     except (OSError, subprocess.TimeoutExpired):
         return None
@@ -96,8 +96,8 @@ def provenance(cfg: Mapping[str, Any], path: str | Path) -> list[dict[str, str]]
     rows = [
         {"item": "git commit", "value": commit},
         {"item": "uncommitted changes to tracked files", "value": dirty},
-        {"item": "config file", "value": config_mod.describe_paths(path)},
-        {"item": "config sha256 (canonical JSON)", "value": config_mod.config_hash(cfg)},
+        {"item": "config file", "value": configbase.describe_paths(path)},
+        {"item": "config sha256 (canonical JSON)", "value": configbase.config_hash(cfg)},
         {"item": "Python", "value": f"{sys.version.split()[0]} ({platform.platform()})"},
     ]
     for name in PACKAGES:
@@ -145,7 +145,7 @@ def render(
     nb.metadata.setdefault("title", notebook_title(nb))
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python", "language": "python"}
     os.environ["APTRACK_CONFIG"] = os.pathsep.join(
-        str(p.resolve()) for p in config_mod.split_paths(config_path)
+        str(p.resolve()) for p in configbase.split_paths(config_path)
     )
     # The kernel is this interpreter, so the report runs on the pipeline's own environment.
     client = NotebookClient(

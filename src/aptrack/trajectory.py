@@ -67,7 +67,7 @@ from typing import Any
 
 import numpy as np
 
-from aptrack.config import ConfigError
+from aptrack.configbase import ConfigError
 
 SOURCES = ("wall", "adsb", "tle", "csv")
 INTERPOLATIONS = ("quintic_smoothing", "quintic_interp")
@@ -313,9 +313,11 @@ def _wall(opts: Mapping[str, Any], h: float, where: str) -> Trajectory:
 
     section = opts.get("scenario")
     if section is None:
-        from aptrack import config
+        # The default config file's wall (the repository's own file, which its tests validate):
+        # read with the config's plain parts, so that no import circle runs through the config.
+        from aptrack import configbase
 
-        section = config.load()["scenario"]
+        section = configbase.read_file(configbase.DEFAULT_CONFIG)["scenario"]
     _wall_section(section, where)
     try:
         scn = scenario.build(section, h)
