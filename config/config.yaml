@@ -236,6 +236,11 @@ trajectories:  # real motion as a ground terminal sees it (aptrack.trajectory.lo
     sample: featured/belevingsvlucht  # the sample's path in the traffic package, without .json.gz
     station: [52.4603, 5.5272, -4.0]  # ground terminal at Lelystad airport (latitude deg, longitude deg, altitude m), the flight's base, so the aircraft passes near and far
     window_rule: {duration_s: 120, statistic: sky_accel_rms, select: largest, elevation_deg: [5, 60]}  # the paper's 120 s where the line of sight accelerates most (rms on the sky) among the gap-free windows whose elevation stays within 5-60 deg: above the usual 5 deg mask of a ground terminal (this flight, at a few hundred metres, is below 10 deg for most of the recording) and below 60 deg, where the azimuth gimbal's rate is at most twice the line of sight's (1/cos E <= 2): the hardest motion the flight offers, not the keyhole the satellite below tests
+  aircraft_carrier:  # carrier aircraft circling off San Diego (the traffic package's military sample): a second aircraft, and the control case beside belevingsvlucht's hardest window
+    source: adsb  # recorded ADS-B fixes, fitted in the station's east-north-up frame and converted to angles
+    sample: military/aircraft_carrier  # the sample's path in the traffic package, without .json.gz
+    station: [32.6991, -117.2153, 8.0]  # ground terminal at Naval Air Station North Island (latitude deg, longitude deg, altitude m), the aircraft's home field
+    window_rule: {duration_s: 120, statistic: sky_accel_rms, select: smallest, elevation_deg: [5, 60]}  # the paper's 120 s where the line of sight accelerates least (rms on the sky) among the gap-free windows within belevingsvlucht's 5-60 deg band: real motion as gentle as the wall's, so that a tracker's failure on the hardest window is read against the same trackers on an easy one of real flight
   cbers2:  # a low-Earth-orbit satellite (CBERS 2, 28057 in sgp4's verification file) passing near the zenith
     source: tle  # propagated from its two-line elements by skyfield at the frame rate, geometric angles
     catalog: 28057  # CBERS 2's catalogue number in sgp4's shipped verification TLEs (no download)

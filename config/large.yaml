@@ -82,11 +82,6 @@ sweeps:
     state_prior:  # the initial state's uncertainty
       - {trackers.prior_std: [2.0e-3, 0.2, 0.05]}  # ten times the angle, four times the rate, five times the acceleration
 trajectories:
-  aircraft_carrier:  # (the default's time budget leaves it here) carrier aircraft circling off San Diego (the traffic package's military sample)
-    source: adsb  # recorded ADS-B fixes, as above
-    sample: military/aircraft_carrier  # the sample's path in the traffic package
-    station: [32.6991, -117.2153, 8.0]  # ground terminal at Naval Air Station North Island (deg, deg, m), the aircraft's home field
-    window_rule: {duration_s: 120, statistic: sky_accel_rms, select: smallest, elevation_deg: [5, 60]}  # the control case: the paper's 120 s where the line of sight accelerates least (rms on the sky) within the default aircraft's elevation band, real motion as gentle as the wall's
   cbers2:  # the default's satellite, the whole pass instead of the 120 s around its culmination
     source: tle  # as in config/config.yaml
     catalog: 28057  # CBERS 2 in sgp4's verification TLEs
