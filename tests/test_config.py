@@ -263,3 +263,39 @@ def test_a_job_skips_validating_what_the_workflow_validated(tmp_path, monkeypatc
     monkeypatch.setenv(config.VALIDATED_ENV, "0" * 64)
     with pytest.raises(config.ConfigError, match=r"trackers\.n_particles"):
         config.load(path)
+
+
+def test_an_old_config_setting_scenario_h_is_told_where_it_moved(default_config):
+    cfg = copy.deepcopy(default_config)
+    cfg["scenario"]["h"] = 0.02
+    with pytest.raises(config.ConfigError) as exc:
+        config.validate(cfg)
+    assert exc.value.key == "scenario.h" and "frames.period_s" in exc.value.problem
+    assert "\n" not in str(exc.value)
+
+
+def test_a_sweep_point_overriding_scenario_h_is_told_where_it_moved(default_config):
+    cfg = copy.deepcopy(default_config)
+    cfg["sweeps"]["points"]["sampling_period"] = [{"scenario.h": 0.01}]
+    with pytest.raises(config.ConfigError) as exc:
+        config.validate(cfg)
+    assert exc.value.key == "sweeps.points.sampling_period[0]"
+    assert exc.value.problem.startswith("scenario.h: moved to frames.period_s")
+
+
+def test_the_frame_period_lives_in_frames(default_config):
+    cfg = copy.deepcopy(default_config)
+    assert config.frame_period(cfg) == 0.02 and "h" not in cfg["scenario"]
+    cfg["frames"]["period_s"] = 0.01
+    assert config.frame_period(config.validate(cfg)) == 0.01
+
+
+def test_the_hand_over_window_is_bounded_by_tab1s_trajectory(default_config):
+    cfg = copy.deepcopy(default_config)
+    assert config.experiment_duration(cfg) == pytest.approx(120.0)
+    cfg["airborne"]["handover"]["duration_s"] = config.experiment_duration(cfg)
+    config.validate(cfg)  # the whole trajectory: allowed
+    cfg["airborne"]["handover"]["duration_s"] = 121.0
+    with pytest.raises(config.ConfigError) as exc:
+        config.validate(cfg)
+    assert exc.value.key == "airborne.handover.duration_s" and "120 s" in exc.value.problem
