@@ -132,6 +132,28 @@ def test_servo_bandwidth_and_damping_as_designed(bandwidth_hz, damping):
     assert s["delay_margin_s"] > 5e-3  # five servo periods (1 kHz)
 
 
+@pytest.mark.parametrize(
+    ("h", "bandwidth_hz", "damping"),
+    [(0.02, 5.0, 0.7071), (0.01, 2.0, 0.5), (0.05, 8.0, 1.0), (0.1, 20.0, 0.3)],
+)
+def test_the_design_is_python_controls_bit_for_bit(h, bandwidth_hz, damping):
+    """The hand-written zoh and Ackermann steps give control.c2d's and control.acker's numbers."""
+    import control
+
+    d = loop.design(h, bandwidth_hz=bandwidth_hz, damping=damping)
+    T = d.time_constant_s
+    plant = control.c2d(
+        control.ss([[0.0, 1.0], [0.0, -1.0 / T]], [[0.0], [1.0 / T]], [[1.0, 0.0]], [[0.0]]),
+        d.plant.dt, "zoh",
+    )
+    np.testing.assert_array_equal(d.plant.A, plant.A)
+    np.testing.assert_array_equal(d.plant.B, plant.B)
+    poles = np.exp(loop._continuous_poles(d.wn, d.damping) * d.plant.dt)
+    K = np.real(np.asarray(control.acker(plant.A, plant.B, poles))).ravel()
+    np.testing.assert_array_equal(d.gains, K)
+    assert np.allclose(np.sort_complex(np.linalg.eigvals(d.phi_cl)), np.sort_complex(poles))
+
+
 @pytest.mark.parametrize(("bandwidth_hz", "damping"), [(5.0, 0.7071), (2.0, 0.5), (8.0, 1.0)])
 def test_gain_margin_is_where_the_digital_loop_goes_unstable(bandwidth_hz, damping):
     """Scaling the PD gains by the gain margin puts a closed-loop pole on the unit circle."""

@@ -27,8 +27,8 @@ The closed loop from r is the second-order system
 
 whose -3 dB bandwidth is wb = wn sqrt(1 - 2 zeta^2 + sqrt(4 zeta^4 - 4 zeta^2 + 2)); wn follows
 from the stated ``bandwidth_hz`` and ``damping``. The digital gains K = (Kp, Kv) are placed by
-Ackermann's formula (``control.acker``) on the plant discretised over Delta with the drive's
-command held (``control.c2d``, zoh), so that the digital loop's poles are exactly exp(p Delta)
+Ackermann's formula (as ``control.acker``) on the plant discretised over Delta with the drive's
+command held (zoh, as ``control.c2d``), so that the digital loop's poles are exactly exp(p Delta)
 for the continuous design's poles p. One frame of the loop is n sub-steps,
 
     x_(j+1) = (Phi - Gamma K) x_j + Gamma K_c c,   x = (theta, omega),  c = (r, r'),
@@ -79,15 +79,17 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
+import scipy.linalg
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
-from scipy import optimize
 
 from . import twostage
+
+if TYPE_CHECKING:
+    import control
 
 Seed = int | np.random.SeedSequence | np.random.Generator
 
@@ -171,13 +173,55 @@ class ServoDesign:
     wn: float
     damping: float
     gains: NDArray[np.float64]
-    plant: control.StateSpace
+    plant: Plant
     phi_cl: NDArray[np.float64]
     gamma_cl: NDArray[np.float64]
     k_command: NDArray[np.float64]
     A: NDArray[np.float64]
     B: NDArray[np.float64]
     feedforward: bool
+
+
+@dataclass(frozen=True)
+class Plant:
+    """The plant discretised over the servo period: x_(j+1) = A x_j + B u, theta = x_0."""
+
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    dt: float
+
+
+def _zoh(a: NDArray, b: NDArray, dt: float) -> tuple[NDArray, NDArray]:
+    """(Phi, Gamma) of x' = a x + b u with u held over dt: ``control.c2d(sys, dt, "zoh")``.
+
+    By hand, with scipy.signal.cont2discrete's own operations (the exponential of the block
+    matrix [[a, b], [0, 0]] dt), so the same numbers bit for bit (a test checks against
+    python-control): importing python-control (scipy.signal with it) costs about 0.8 s of
+    CPU, which every closed-loop job paid for these two formulas. The servo's analysis
+    (margins, responses) still uses python-control.
+    """
+    n, m = a.shape[0], b.shape[1]
+    em = np.vstack((np.hstack((a, b)), np.zeros((m, n + m))))
+    ms = scipy.linalg.expm(dt * em)[:n, :]
+    return ms[:, :n], ms[:, n:]
+
+
+def _acker(a: NDArray, b: NDArray, poles: NDArray) -> NDArray:
+    """Ackermann's gains K (a - b K has ``poles``), as ``control.acker`` computes them.
+
+    Its own steps (controllability matrix, desired characteristic polynomial by np.poly, the
+    polynomial of a by matrix powers, one solve), for the reason of :func:`_zoh`.
+    """
+    n = a.shape[0]
+    ct = np.hstack([np.linalg.matrix_power(a, i) @ b for i in range(n)])
+    if np.linalg.matrix_rank(ct) != n:
+        raise ValueError("plant not reachable: pole placement is not possible")
+    p = np.real(np.poly(poles))
+    k = np.size(p)
+    pmat = p[k - 1] * np.linalg.matrix_power(a, 0)
+    for i in range(1, k):
+        pmat = pmat + p[k - i - 1] * np.linalg.matrix_power(a, i)
+    return np.real(np.linalg.solve(ct, pmat)[-1, :])
 
 
 def design(h: float, **params: Any) -> ServoDesign:
@@ -197,11 +241,10 @@ def design(h: float, **params: Any) -> ServoDesign:
     zeta = opts["damping"]
     wn = natural_frequency(opts["bandwidth_hz"], zeta)
     # Plant: state (theta, omega), T omega' = u - omega.
-    plant_c = control.ss([[0.0, 1.0], [0.0, -1.0 / T]], [[0.0], [1.0 / T]], [[1.0, 0.0]], [[0.0]])
-    plant = control.c2d(plant_c, dt, "zoh")
-    phi, gamma = np.asarray(plant.A), np.asarray(plant.B)
+    phi, gamma = _zoh(np.array([[0.0, 1.0], [0.0, -1.0 / T]]), np.array([[0.0], [1.0 / T]]), dt)
+    plant = Plant(phi, gamma, dt)
     poles_d = np.exp(_continuous_poles(wn, zeta) * dt)
-    K = np.real(np.asarray(control.acker(phi, gamma, poles_d))).reshape(1, 2)
+    K = _acker(phi, gamma, poles_d).reshape(1, 2)
     kp, kv = K[0]
     k_command = np.array([[kp, 1.0 + kv]]) if opts["feedforward"] else np.array([[kp]])
     phi_cl = phi - gamma @ K
@@ -249,6 +292,8 @@ def servo(h: float, **params: Any) -> control.StateSpace:
         (rad/s); output: the pointing angle (rad); state (angle, rate), from rest at 0. The
         rate set-point enters the rate loop and the plant's inverse (module docstring).
     """
+    import control
+
     d = design(h, **params)
     inputs = ["position", "rate"] if d.feedforward else ["position"]
     return control.ss(
@@ -271,6 +316,8 @@ def discrete_bandwidth(sys: control.StateSpace, dbdrop: float = -3.0) -> float:
     z = exp(j w dt), so it is wrong (or fails) for discrete systems; this bisects |H(exp(j w dt))|.
     Returns inf if the gain never drops that far below the Nyquist frequency.
     """
+    from scipy import optimize  # the analysis only: the loop's jobs need not import it
+
     dt = float(sys.dt)
     level = abs(float(np.real(sys.dcgain()))) * 10.0 ** (dbdrop / 20.0)
 
@@ -295,6 +342,8 @@ def loop_margins(loop_gain: control.StateSpace) -> tuple[float, float, float, fl
     and where it is negative the loop's gain can rise by 1 / |L(-1)| before a closed-loop pole
     reaches z = -1.
     """
+    import control
+
     dt = float(loop_gain.dt)
     nyquist = np.pi / dt
     w = np.geomspace(1e-4 * nyquist, 0.9999 * nyquist, 4000)
@@ -338,6 +387,8 @@ def servo_summary(h: float, **params: Any) -> dict[str, float]:
         ``ramp_lag_s``: the steady error on a constant-rate target per unit rate, commanded
         at mid-frame as :func:`simulate` does (with feed-forward, the rate set-point too).
     """
+    import control
+
     d = design(h, **params)
     sys = servo(h, **params)
     pos = sys[0, 0]
