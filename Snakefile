@@ -1273,6 +1273,7 @@ rule identification:
         tab1="data/identification/tab1.csv",
         ratios="data/identification/ratios.csv",
         params="data/identification/params.csv",
+        strides="data/identification/strides.csv",
         series="data/identification/series.npz",
         figure="figures/identification.png",
         svg="figures/identification.svg",

@@ -536,6 +536,10 @@ properties:
         minItems: 1
         uniqueItems: true
         items: {type: integer, minimum: 1, maximum: 1000}
+      stride_variants:
+        type: array
+        uniqueItems: true
+        items: {type: string}
       control:
         type: object
         additionalProperties: false

@@ -22,6 +22,9 @@ def cfg(default_config) -> dict:
     # The joint particles, the study's slowest tracker (numpy), at a fifth of their count: the
     # study's bookkeeping is under test here, tests/test_joint_pf.py tests the filter.
     sec["variants"]["joint_pf"] = {**sec["variants"]["joint_pf"], "n_particles": 100}
+    # The singer path at a third of its length (two 5 s segments), for the same reason:
+    # tests/test_idstudy.py's one-second-step test runs the default's.
+    sec["paths"]["singer"] = {**sec["paths"]["singer"], "duration_s": 10, "segment_s": 5}
     return config.validate(c)
 
 
@@ -151,6 +154,9 @@ def test_section_renders_from_the_jobs_files(cfg, study) -> None:
     assert "(open): " in answer and "(closed): " in answer and "<table" not in answer
     assert "<td>closed</td>" in numbers and "<td>oracle</td>" in numbers
     assert "joint_pf against kalman" in text and "straddling rows" in text
+    # The evidence beside each verdict: the ratio and the a in use against the truth.
+    assert "kalman/joint_pf " in answer and "Identified a per segment: " in answer
+    assert "at every selection step" in numbers and "<td>50 (1)</td>" in numbers
 
 
 def test_a_study_of_a_wall_path_alone_runs(cfg, tmp_path) -> None:
@@ -165,23 +171,58 @@ def test_a_study_of_a_wall_path_alone_runs(cfg, tmp_path) -> None:
             "control": {**sec["control"], "runs": 2, "lengths_s": [10]},
             "paths": {"paper": {"kind": "wall", "window_s": [0, 10], "rate_scale": 1}},
             "variants": {"kalman": {}, "rls_kf": {"method": "rls_kf"}},
+            "stride_variants": [],
             "verdict": [["kalman", "rls_kf"]],
         },
     }
     idstudy.run(small, tmp_path)
     assert read_csv(tmp_path / "joins.csv") == []
     assert {r["tracker"] for r in read_csv(tmp_path / "params.csv")} == {"rls_kf"}
+    assert read_csv(tmp_path / "strides.csv") == []  # the small study re-strides nothing
     text = idstudy.section(small, tmp_path, tmp_path / "none.png")
     assert "<li>paper: " in text and "Rows as long" not in text
 
 
-def test_rows_as_long_as_the_segments_are_named(cfg) -> None:
-    # The 1 s stride's rows span 5 s: the default singer path's 5 s segments hold none whole.
-    rows = {(r["tracker"], r["path"]): r for r in idstudy.stencil_rows(cfg)}
-    assert rows[("rls_kf_bc", "singer")]["span_s"] == pytest.approx(5.0)
+def test_rows_as_long_as_the_segments_are_named(default_config) -> None:
+    # The 1 s stride's rows span 5 s: the default jerk path's 2.5 s segments hold none whole,
+    # the singer path's 15 s segments do.
+    rows = {(r["tracker"], r["path"]): r for r in idstudy.stencil_rows(default_config)}
+    assert rows[("rls_kf_bc", "jerk")]["span_s"] == pytest.approx(5.0)
     assert rows[("rls_pf", "singer")]["span_s"] == pytest.approx(0.1)
-    text = idstudy._stencils(cfg)
-    assert "rls_kf_bc on singer" in text and "rls_pf on" not in text
+    text = idstudy._stencils(default_config)
+    assert "rls_kf_bc on jerk" in text and "on singer" not in text and "rls_pf on" not in text
+
+
+def test_identification_alone_is_what_the_tracker_uses(cfg) -> None:
+    # Fed by the measurements, the identification does not depend on its filter on a series
+    # without gaps or gated samples: the same (a, b) at every step as rls_kf_bc's own.
+    from aptrack import experiment, trackers
+
+    data = idstudy.path_measurements(cfg, "jerk")
+    method, params = idstudy.tracker_options(cfg, idstudy.variants(cfg)["rls_kf_bc"])
+    res = trackers.track(data["z"], 0.02, method, seed=experiment.tracker_seed(cfg), **params)
+    alone = idstudy.identify_alone(data["z"], 0.02, method, params)
+    np.testing.assert_array_equal(alone, res.params)
+    assert np.ptp(alone[..., 1]) > 0  # it identified something: b moved off its prior
+
+
+def test_the_one_second_step_identifies_the_first_singer_segment(default_config) -> None:
+    # The default singer path's 15 s segments at M = 50 (1 s): 500 rows inside each; bias
+    # compensation returns a = -0.5 on the first segment, at M = 1 it does not (a far from
+    # -0.5), and the second segment returns the join's a (its straddling rows in the memory).
+    c = copy.deepcopy(default_config)
+    c["identification"].update(runs=2, strides=[1, 50])
+    data = idstudy.path_measurements(c, "singer")
+    rows = {
+        (r["stride"], r["segment"]): r
+        for r in idstudy.stride_rows(c, "singer", data)
+        if r["axis"] == "azimuth"
+    }
+    assert rows[(50, 0)]["rows_inside"] == 500 and rows[(1, 1)]["rows_inside"] == 745
+    assert rows[(50, 0)]["a_median"] == pytest.approx(-0.5, abs=0.03)
+    assert rows[(50, 0)]["a_p05"] > -0.6 and rows[(50, 0)]["a_p95"] < -0.4
+    assert abs(rows[(1, 0)]["a_median"] + 0.5) > 0.3
+    assert rows[(50, 1)]["a_median"] > -0.3
 
 
 def test_every_variant_starts_from_the_studys_hand_over_prior(cfg) -> None:
@@ -211,6 +252,11 @@ def test_every_variant_starts_from_the_studys_hand_over_prior(cfg) -> None:
         (lambda s: s["paths"]["jerk"].update(tau_s=1.0), "identification.paths.jerk"),
         (lambda s: s.update(strides=[0]), "identification.strides[0]"),
         (lambda s: s.update(prior_std=[2e-4, 0.05]), "identification.prior_std"),
+        (lambda s: s.update(stride_variants=["nope"]), "identification.stride_variants[0]"),
+        (lambda s: s.update(stride_variants=["kalman"]), "identification.stride_variants[0]"),
+        (lambda s: s.update(stride_variants=["joint_pf"]), "identification.stride_variants[0]"),
+        (lambda s: s["variants"].update(f={"method": "rls_kf", "identify_from": "filtered"})
+         or s.update(stride_variants=["f"]), "identification.stride_variants[0]"),
         (lambda s: s["control"].update(lengths_s=[10, 90]), "identification.control.lengths_s[1]"),
     ],
 )

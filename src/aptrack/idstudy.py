@@ -22,6 +22,11 @@ Three parts, one pipeline job (``python -m aptrack identification``), from the c
    of the (a, b) in use over each segment's second half, where the identification has had time),
    against the path's true (a, b) or, on the wall paths, the clean-data fit: eq. (10) on the
    noise-free angles of the segment.
+4. **The online identification at every selection step** (:func:`stride_rows`): each variant of
+   ``stride_variants`` (an RLS of eq. (9)-(10) fed by the measurements) re-run at every M of
+   ``strides`` on the same runs, the identification alone (:func:`identify_alone`: the (a, b) it
+   would hand its filter, which does not feed back into it), scored as in 3., with the number of
+   rows (eq. 5-6 at step M, 5M + 1 samples each) that lie wholly inside each segment.
 
 :func:`section` writes the report's identification section from the job's files.
 """
@@ -40,14 +45,18 @@ from . import evaluate as evaluate_mod
 from . import experiment, identify, model, modelpaths, realmotion, trackers, unbiased
 from .config import ConfigError
 from .store import read_csv, save_csv, save_npz
+from .trackers import identification
 
 #: Where :func:`section`'s answer (figure and verdict) ends and its numbers begin.
 NUMBERS = "<!-- the numbers -->"
 #: The columns of ``joins.csv`` (:func:`join_rows`) and ``params.csv`` (:func:`run_path`).
 JOIN_COLUMNS = ["path", "stride", "segment", "a_true", "rows_inside", "rows_straddling",
                 "a_inside", "a_with_joins"]
-PARAM_COLUMNS = ["path", "tracker", "axis", "segment", *(
-    f"{p}_{k}" for p in "ab" for k in ("true", "median", "p05", "p95"))]
+_AB_COLUMNS = [f"{p}_{k}" for p in "ab" for k in ("true", "median", "p05", "p95")]
+PARAM_COLUMNS = ["path", "tracker", "axis", "segment", *_AB_COLUMNS]
+#: The columns of ``strides.csv`` (:func:`stride_rows`).
+STRIDE_COLUMNS = ["path", "tracker", "stride", "step_s", "rows_inside", "axis", "segment",
+                  *_AB_COLUMNS]
 #: Where the job writes, and the figure.
 FOLDER = "data/identification"
 FIGURE = "figures/identification.png"
@@ -98,6 +107,17 @@ def check(cfg: Mapping[str, Any]) -> None:
         if trackers.entry(spec["method"]).needs_truth:
             raise ConfigError(where, f"{spec['method']!r} needs the truth, not measurements")
         _check_bounds(cfg, where, spec)
+    for i, name in enumerate(sec.get("stride_variants", [])):
+        where = f"identification.stride_variants[{i}]"
+        if name not in sec["variants"]:
+            raise ConfigError(where, f"{name!r} is not in identification.variants")
+        method, params = tracker_options(cfg, variants(cfg)[name])
+        opts = trackers.resolve_options(trackers.entry(method), params)
+        if "identify_stride" not in opts or opts.get("fixed_params") is not None:
+            raise ConfigError(where, f"{name!r} runs no regression of eq. (5)-(10) to re-stride")
+        if opts["identify_from"] != "measurements":
+            # Fed by its filter's estimates, the identification cannot run without the filter.
+            raise ConfigError(where, f"{name!r} is fed by its filter, not by the measurements")
     for i, pair in enumerate(sec["verdict"]):
         for name in pair:
             if name not in sec["variants"]:
@@ -312,13 +332,108 @@ def reference_params(data: Mapping[str, np.ndarray], h: float) -> np.ndarray:
     return out
 
 
+def segment_rows(
+    params: np.ndarray,
+    data: Mapping[str, np.ndarray],
+    ref: np.ndarray,
+    extra: Mapping[str, Any],
+    h: float,
+) -> list[dict[str, Any]]:
+    """Per axis and segment: the (a, b) in use against ``ref`` (:func:`reference_params`).
+
+    ``params`` (R, 2, T, 2) the (a, b) in use per run, axis and step. Per run, the median over
+    the segment's second half, where the identification has had half a segment to settle; then
+    the median and 5-95% over runs. ``extra`` is copied into every row.
+    """
+    t = data["t"]
+    ends = np.r_[data["starts"][1:], t[-1] + h]
+    rows = []
+    for j, (s0, s1) in enumerate(zip(data["starts"], ends, strict=True)):
+        sel = (t >= 0.5 * (s0 + s1)) & (t < s1 - 1e-9)
+        for i, axis in enumerate(realmotion.AXES):
+            per_run = np.median(params[:, i, sel], axis=1)
+            row = {**extra, "axis": axis, "segment": j}
+            for k, p in enumerate("ab"):
+                lo, med, hi = np.percentile(per_run[:, k], [5, 50, 95])
+                row.update(
+                    {f"{p}_true": ref[i, j, k], f"{p}_median": med, f"{p}_p05": lo,
+                     f"{p}_p95": hi}
+                )
+            rows.append(row)
+    return rows
+
+
+def identify_alone(
+    z: np.ndarray, h: float, method: str, params: Mapping[str, Any]
+) -> np.ndarray:
+    """The (a, b) a variant's identification would hand its filter, run on ``z`` alone.
+
+    Parameters
+    ----------
+    z : (R, 2, T) measured angles, rad, no missing sample.
+    h : frame period, s.
+    method, params : the variant (:func:`tracker_options`); it identifies from the
+        measurements (``identify_from: measurements``), so its filter only gates and fills
+        its feed: on a series with no gap and no gated sample, what it identifies is this.
+
+    Returns
+    -------
+    (R, 2, T, 2): at step k, the (a, b) after the samples before k (a tracker's ``params``).
+    """
+    opts = trackers.resolve_options(trackers.entry(method), params)
+    R, A, T = z.shape
+    flat = z.reshape(R * A, T)
+    ident = identification.identifier(R * A, h, opts)
+    out = np.empty((R * A, T, 2))
+    for k in range(T):
+        out[:, k] = np.stack(ident.params(), axis=-1)
+        # The feed's fill (the filter's prediction for a missing sample) is never needed.
+        ident.feed(flat[:, k], flat[:, k])
+    return out.reshape(R, A, T, 2)
+
+
+def stride_rows(
+    cfg: Mapping[str, Any],
+    name: str,
+    data: Mapping[str, np.ndarray],
+    own: Mapping[str, np.ndarray] | None = None,
+) -> list[dict]:
+    """Each ``stride_variants`` variant's identification at every M of ``strides`` on a path.
+
+    ``data`` is :func:`path_measurements`' of path ``name``; ``own`` may hold a variant's
+    ``params`` from its tracker run, used at the variant's own stride (the same numbers,
+    :func:`identify_alone`, without the cost). ``rows_inside`` counts the rows whose 5M + 1
+    samples lie inside the segment (the first segment's and, on the later ones, the rows after
+    those that straddle its start).
+    """
+    own = own or {}
+    sec = cfg["identification"]
+    h = float(cfg["scenario"]["h"])
+    ref = reference_params(data, h)
+    n_frames = np.diff(np.r_[np.round(data["starts"] / h), data["t"].size])
+    rows = []
+    for variant in sec.get("stride_variants", []):
+        method, params = tracker_options(cfg, variants(cfg)[variant])
+        for stride in sec["strides"]:
+            if variant in own and stride == params.get("identify_stride", 1):
+                used = own[variant]
+            else:
+                used = identify_alone(data["z"], h, method, {**params, "identify_stride": stride})
+            extra = {"path": name, "tracker": variant, "stride": stride, "step_s": stride * h}
+            for row in segment_rows(used, data, ref, extra, h):
+                row["rows_inside"] = int(max(0, n_frames[row["segment"]] - 5 * stride))
+                rows.append(row)
+    return rows
+
+
 def run_path(
     cfg: Mapping[str, Any], name: str
-) -> tuple[list[dict], list[dict], list[dict], dict[str, np.ndarray]]:
+) -> tuple[list[dict], list[dict], list[dict], dict[str, np.ndarray], list[dict]]:
     """Every study variant on path ``name``: (Tab. 1 rows, ratio rows, (a, b) rows, series).
 
     ``series`` holds the median over runs of every identifying variant's (a, b) in use
-    (``<variant>`` (2, T, 2)), the path's ``t``, ``truth`` and, for model paths, ``params``.
+    (``<variant>`` (2, T, 2)), the path's ``t``, ``truth`` and, for model paths, ``params``;
+    the last item is :func:`stride_rows`' on the path.
     """
     sec = cfg["identification"]
     h = float(cfg["scenario"]["h"])
@@ -328,29 +443,18 @@ def run_path(
     if "params" in data:
         series["params"] = data["params"]
     ref = reference_params(data, h)
-    ends = np.r_[data["starts"][1:], t[-1] + h]
-    param_rows = []
+    param_rows, own = [], {}
     for variant, spec in variants(cfg).items():
         method, params = tracker_options(cfg, spec)
         res = trackers.track(z, h, method, seed=experiment.tracker_seed(cfg), **params)
         predictions[variant] = res.predicted
         if res.params is None:
             continue
+        own[variant] = res.params
         series[variant] = np.median(res.params, axis=0)
-        for j, (s0, s1) in enumerate(zip(data["starts"], ends, strict=True)):
-            # The segment's second half: the identification has had half a segment to settle.
-            sel = (t >= 0.5 * (s0 + s1)) & (t < s1 - 1e-9)
-            for i, axis in enumerate(realmotion.AXES):
-                used = res.params[:, i, sel]
-                per_run = np.median(used, axis=1)
-                row = {"path": name, "tracker": variant, "axis": axis, "segment": j}
-                for k, p in enumerate("ab"):
-                    lo, med, hi = np.percentile(per_run[:, k], [5, 50, 95])
-                    row.update(
-                        {f"{p}_true": ref[i, j, k], f"{p}_median": med, f"{p}_p05": lo,
-                         f"{p}_p95": hi}
-                    )
-                param_rows.append(row)
+        param_rows += segment_rows(
+            res.params, data, ref, {"path": name, "tracker": variant}, h
+        )
     pointing = {"open": predictions}
     if sec["closed"]:
         pointing["closed"] = closed_pointing(cfg, data)
@@ -360,7 +464,7 @@ def run_path(
         extra = {"path": name, "loop": loop_name}
         tab1 += evaluate_mod.summarise(per_run, cfg, extra)
         ratios += experiment.ratio_rows(per_run, cfg, [tuple(p) for p in sec["verdict"]], extra)
-    return tab1, ratios, param_rows, series
+    return tab1, ratios, param_rows, series, stride_rows(cfg, name, data, own)
 
 
 def closed_pointing(cfg: Mapping[str, Any], data: Mapping[str, np.ndarray]) -> dict[str, Any]:
@@ -384,23 +488,26 @@ def closed_pointing(cfg: Mapping[str, Any], data: Mapping[str, np.ndarray]) -> d
 def run(cfg: Mapping[str, Any], folder: str | Path = FOLDER) -> None:
     """The job's files.
 
-    ``bias.csv``, ``joins.csv``, ``tab1.csv``, ``ratios.csv``, ``params.csv``, ``series.npz``.
+    ``bias.csv``, ``joins.csv``, ``tab1.csv``, ``ratios.csv``, ``params.csv``, ``strides.csv``,
+    ``series.npz``.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     save_csv(folder / "bias.csv", bias_rows(cfg))
     # A study of wall paths alone has no joins, of baselines alone no (a, b): header-only files.
     save_csv(folder / "joins.csv", join_rows(cfg), JOIN_COLUMNS)
-    tab1, ratios, params, arrays = [], [], [], {}
+    tab1, ratios, params, arrays, strided = [], [], [], {}, []
     for name in cfg["identification"]["paths"]:
-        t1, r, p, s = run_path(cfg, name)
+        t1, r, p, s, st = run_path(cfg, name)
         tab1 += t1
         ratios += r
         params += p
+        strided += st
         arrays.update({f"{name}/{k}": v for k, v in s.items()})
     save_csv(folder / "tab1.csv", tab1)
     save_csv(folder / "ratios.csv", ratios)
     save_csv(folder / "params.csv", params, PARAM_COLUMNS)
+    save_csv(folder / "strides.csv", strided, STRIDE_COLUMNS)
     save_npz(folder / "series.npz", **arrays)
 
 
@@ -512,6 +619,52 @@ def _stencils(cfg: Mapping[str, Any]) -> str:
     )
 
 
+def _used_a(params: Sequence[Mapping[str, str]]) -> dict[str, str]:
+    """Per path, each identifying tracker's a in use per segment against the truth (azimuth)."""
+    out: dict[str, list[str]] = {}
+    rows = [r for r in params if r["axis"] == "azimuth"]
+    for path, tracker in dict.fromkeys((r["path"], r["tracker"]) for r in rows):
+        sel = [r for r in rows if (r["path"], r["tracker"]) == (path, tracker)]
+        out.setdefault(path, []).append(
+            f"{tracker} {', '.join(_f(r['a_median']) for r in sel)} (true "
+            f"{', '.join(_f(r['a_true']) for r in sel)})"
+        )
+    return {p: "; ".join(v) for p, v in out.items()}
+
+
+def _strides(rows: Sequence[Mapping[str, str]]) -> str:
+    """The online identification's table at every selection step (:func:`stride_rows`)."""
+    rows = [r for r in rows if r["axis"] == "azimuth"]
+    if not rows:
+        return ""
+    text = (
+        "<p>The online identification alone at every selection step M (each variant of "
+        "stride_variants re-run at that M on the same runs' measurements; what it would hand "
+        "its filter): per segment, the rows of eq. (5)-(6) (5M + 1 samples each) wholly inside "
+        "it, and the (a, b) in use over its second half (median over runs [5%, 95%], azimuth) "
+        "against the truth. No row inside: every row of the segment straddles a join, and the "
+        "estimate is the join's.</p>"
+    )
+    return text + _table(
+        [
+            {
+                "path": r["path"],
+                "tracker": r["tracker"],
+                "M (step s)": f"{r['stride']} ({_f(r['step_s'])})",
+                "segment": r["segment"],
+                "rows inside": r["rows_inside"],
+                "a true": _f(r["a_true"]),
+                "a used [5-95%]": f"{_f(r['a_median'])} [{_f(r['a_p05'])}, {_f(r['a_p95'])}]",
+                "b true": _f(r["b_true"]),
+                "b used [5-95%]": f"{_f(r['b_median'])} [{_f(r['b_p05'])}, {_f(r['b_p95'])}]",
+            }
+            for r in rows
+        ],
+        ["path", "tracker", "M (step s)", "segment", "rows inside", "a true", "a used [5-95%]",
+         "b true", "b used [5-95%]"],
+    )
+
+
 def section(
     cfg: Mapping[str, Any], folder: str | Path = FOLDER, figure: str | Path = FIGURE
 ) -> str:
@@ -536,13 +689,23 @@ def section(
     by_path: dict[str, list[str]] = {}
     for r in ratios:
         by_path.setdefault(r["path"], []).append(
-            f"{r['denominator']} against {r['numerator']} ({r['loop']}): {verdict(r)}"
+            f"{r['denominator']} against {r['numerator']} ({r['loop']}): {verdict(r)}, "
+            f"{r['numerator']}/{r['denominator']} {_f(r['ratio'])} [{_f(r['ci_low'])}, "
+            f"{_f(r['ci_high'])}]"
         )
+    params = read_csv(folder / "params.csv")
+    used = _used_a(params)
     lead.append(
-        "<p>The verdict on \"identification improves tracking\" per path (paired RMSE ratios, "
-        f"{axis}, 95% CI; the tables below give the numbers):</p><ul>"
+        "<p>The verdict on \"identification improves tracking\" per path, with its evidence: "
+        f"the paired RMSE ratio (baseline / identifying tracker, {axis}, 95% CI; above 1: "
+        "identification helps), and the a each identifying tracker uses per segment (azimuth, "
+        "median over runs of each segment's second half) against the truth. The tables below "
+        "give every number.</p><ul>"
         + "".join(
-            f"<li>{html.escape(p)}: {html.escape('; '.join(v))}.</li>" for p, v in by_path.items()
+            f"<li>{html.escape(p)}: {html.escape('; '.join(v))}."
+            + (f" Identified a per segment: {html.escape(used[p])}." if p in used else "")
+            + "</li>"
+            for p, v in by_path.items()
         )
         + "</ul>"
     )
@@ -581,7 +744,6 @@ def section(
     )
     parts.append(_joins(read_csv(folder / "joins.csv")))
     parts.append(_stencils(cfg))
-    params = read_csv(folder / "params.csv")
     parts.append(
         "<p>What each identifying tracker uses on each path (median over runs of the (a, b) in "
         "use over each segment's second half, azimuth), against the true (a, b) of the model "
@@ -608,6 +770,7 @@ def section(
              "b used [5-95%]"],
         )
     )
+    parts.append(_strides(read_csv(folder / "strides.csv")))
     tab1 = read_csv(folder / "tab1.csv")
     rows = [
         r for r in tab1 if r["axis"] == axis and r["indicator"] in ("rmse", "lose_tracking")
