@@ -127,6 +127,7 @@ identification:  # the full identification study (each key replaces the default'
   runs: 100  # paired runs per path: CIs about five times narrower than the default's 4
   closed: true  # every variant in the closed loop too, as the default: the full study's verdict in both loops
   strides: [1, 2, 5, 10, 15, 25, 35, 50]  # dense selection steps, 0.02 to 1 s
+  stride_variants: [rls_kf_stride, rls_kf_bc, rls_kf_directional]  # the online identification at every selection step with each estimator that runs there: plain least squares (its bias against M), bias compensation, and directional forgetting without the guard
   control: {a: -0.5, b: 0.01, duration_s: 60, runs: 200, lengths_s: [10, 20, 30, 60], noise_mrad: [0.05, 0.2, 1.0]}  # the default's control on ten times the runs, more lengths and a quarter of the sensor's noise too
   paths:  # the default's two model paths, longer, and the paper's path and the faster one
     paper: {kind: wall, window_s: [0, 120], rate_scale: 1}  # the paper's whole path

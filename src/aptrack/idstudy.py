@@ -615,7 +615,7 @@ def _stencils(cfg: Mapping[str, Any]) -> str:
         "<p>Rows as long as the segments: " + html.escape(items) + ". Every row of these "
         "variants that ends after the first segment straddles a join, so there they identify "
         "the joins, not the segment's (a, b): a test of the estimator needs segments longer "
-        "than its rows (config/large.yaml's singer path).</p>"
+        "than its rows (the stride table below shows them on the paths that have them).</p>"
     )
 
 
