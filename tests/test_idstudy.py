@@ -155,7 +155,7 @@ def test_section_renders_from_the_jobs_files(cfg, study) -> None:
     assert "<td>closed</td>" in numbers and "<td>oracle</td>" in numbers
     assert "joint_pf against kalman" in text and "straddling rows" in text
     # The evidence beside each verdict: the ratio and the a in use against the truth.
-    assert "kalman/joint_pf " in answer and "Identified a per segment: " in answer
+    assert "kalman/joint_pf " in answer and "Identified per segment: " in answer
     assert "at every selection step" in numbers and "<td>50 (1)</td>" in numbers
 
 

@@ -620,14 +620,21 @@ def _stencils(cfg: Mapping[str, Any]) -> str:
 
 
 def _used_a(params: Sequence[Mapping[str, str]]) -> dict[str, str]:
-    """Per path, each identifying tracker's a in use per segment against the truth (azimuth)."""
+    """Per path, each identifying tracker's (a, b) in use per segment against the truth.
+
+    Azimuth; b in mrad/s^3, the model paths' unit.
+    """
     out: dict[str, list[str]] = {}
     rows = [r for r in params if r["axis"] == "azimuth"]
+
+    def listed(sel: Sequence[Mapping[str, str]], col: str, scale: float) -> str:
+        return ", ".join(_f(scale * float(r[col]), 2) for r in sel)
+
     for path, tracker in dict.fromkeys((r["path"], r["tracker"]) for r in rows):
         sel = [r for r in rows if (r["path"], r["tracker"]) == (path, tracker)]
         out.setdefault(path, []).append(
-            f"{tracker} {', '.join(_f(r['a_median']) for r in sel)} (true "
-            f"{', '.join(_f(r['a_true']) for r in sel)})"
+            f"{tracker} a {listed(sel, 'a_median', 1)} (true {listed(sel, 'a_true', 1)}), "
+            f"b {listed(sel, 'b_median', 1e3)} (true {listed(sel, 'b_true', 1e3)})"
         )
     return {p: "; ".join(v) for p, v in out.items()}
 
@@ -690,20 +697,20 @@ def section(
     for r in ratios:
         by_path.setdefault(r["path"], []).append(
             f"{r['denominator']} against {r['numerator']} ({r['loop']}): {verdict(r)}, "
-            f"{r['numerator']}/{r['denominator']} {_f(r['ratio'])} [{_f(r['ci_low'])}, "
-            f"{_f(r['ci_high'])}]"
+            f"{r['numerator']}/{r['denominator']} {_f(r['ratio'], 4)} [{_f(r['ci_low'], 4)}, "
+            f"{_f(r['ci_high'], 4)}]"
         )
     params = read_csv(folder / "params.csv")
     used = _used_a(params)
     lead.append(
         "<p>The verdict on \"identification improves tracking\" per path, with its evidence: "
         f"the paired RMSE ratio (baseline / identifying tracker, {axis}, 95% CI; above 1: "
-        "identification helps), and the a each identifying tracker uses per segment (azimuth, "
-        "median over runs of each segment's second half) against the truth. The tables below "
-        "give every number.</p><ul>"
+        "identification helps), and the (a, b) each identifying tracker uses per segment "
+        "(azimuth, median over runs of each segment's second half; b in mrad/s^3) against the "
+        "truth. The tables below give every number.</p><ul>"
         + "".join(
             f"<li>{html.escape(p)}: {html.escape('; '.join(v))}."
-            + (f" Identified a per segment: {html.escape(used[p])}." if p in used else "")
+            + (f" Identified per segment: {html.escape(used[p])}." if p in used else "")
             + "</li>"
             for p, v in by_path.items()
         )
