@@ -274,6 +274,7 @@ identification:  # the identification study (aptrack.idstudy, one job): eq. (10)
     cs: {}  # the current statistical model: an adaptive-mean baseline, the third classical manoeuvre model beside CA and Singer
     rls_pf: {}  # the paper's method as the release runs it (prior, guard, bounds, gate)
     rls_kf_bc: {method: rls_kf, identify_stride: 50, forgetting: 0.998, estimator: bias_compensated}  # rows on samples 1 s apart (the ceiling at 0.31 1/s) with the noise's moments removed: unbiased in expectation; a memory of 500 rows (10 s) spans the 5 s stencil twice
+    known_singer_ab: {method: rls_kf, fixed_params: [-0.5, 0.0]}  # the Kalman filter told the singer path's true (a, b) = (-1/tau, 0), no identification: the most a perfect identification can give there over kalman (the same q and gate), the ceiling the identifying variants' verdicts are read against; on the other paths a fixed model with tau = 2 s
     joint_pf: {method: joint_pf, n_particles: 250}  # state and (a, b) in one particle filter (Liu and West's kernel): identification without a regression, so without its bias; a quarter of the PF's particles, for the default's time budget, which the singer path's 30 s (for the 1 s selection step) spends (config/large.yaml runs 2000)
   verdict:  # paired RMSE ratios [tracker without identification, tracker with it]: above 1, identification helps
     - [kalman, rls_kf_bc]  # bias compensation against the model it starts from

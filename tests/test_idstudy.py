@@ -132,6 +132,8 @@ def test_run_path_scores_every_variant_in_both_loops(cfg, study) -> None:
     assert all(rmse[("closed", "oracle")] < rmse[("closed", v)] for v in variants)
     # The servo's lag is in the closed loop's error, not in the open loop's.
     assert rmse[("closed", "kalman")] > rmse[("open", "kalman")]
+    # Told the path's true (a, b), the same Kalman filter tracks better: the model matters here.
+    assert rmse[("open", "known_singer_ab")] < 0.995 * rmse[("open", "kalman")]
     for loop in ("open", "closed"):
         assert {(r["numerator"], r["denominator"]) for r in ratios if r["loop"] == loop} == {
             tuple(p) for p in cfg["identification"]["verdict"]
