@@ -132,8 +132,8 @@ identification:  # the full identification study (each key replaces the default'
   paths:  # the default's two model paths, longer, and the paper's path and the faster one
     paper: {kind: wall, window_s: [0, 120], rate_scale: 1}  # the paper's whole path
     fast: {kind: wall, window_s: [0, 30], rate_scale: 5}  # the paper's first circle with five times the angles: its 6 deg/s read as the turntable's slew rate (about five times our rates); longer windows of the scaled path leave the elevation's range
-    singer: {kind: singer, duration_s: 60, segment_s: 15, tau_s: 2.0, accel_mrad_s2: 50}  # four manoeuvres of 50 mrad/s^2 decaying with tau = 2 s, in the default's 15 s segments (the 1 s selection step's rows span 5 s: 10 s of rows inside each segment)
-    jerk: {kind: jerk, duration_s: 60, segment_s: 15, jerk_mrad_s3: 0.5}  # the default's long jerk path over the whole sign pattern +, -, -, +: 15 s segments for the 1 s selection step, the rate back to 0 at the end
+    singer: {kind: singer, duration_s: 60, segment_s: 15, tau_s: 2.0, accel_mrad_s2: 50}  # four manoeuvres of 50 mrad/s^2 decaying with tau = 2 s, in 15 s segments (the 1 s selection step's rows span 5 s: 10 s of rows inside each segment, the default's 7.5 s and more)
+    jerk: {kind: jerk, duration_s: 60, segment_s: 15, jerk_mrad_s3: 0.5}  # constant jerk of 0.5 mrad/s^3 in 15 s segments over the whole sign pattern +, -, -, +: 10 s of rows inside each segment at the 1 s selection step; the jerk scaled so that the rate stays bounded (its peak j L^2 = 112 mrad/s, the paper's 6 deg/s) and returns to 0 at the end
   variants:  # every variant: the baselines, the release's identification, and each reading that avoids the bias, in the Kalman filter and in the PF (the numpy engine: the compiled one refuses the stride)
     kalman: {}  # constant acceleration
     cv: {}  # constant velocity

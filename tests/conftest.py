@@ -76,7 +76,7 @@ def tiny_config(base: dict) -> dict:
     ident["runs"] = 2
     ident["strides"] = [1, 5]
     ident["control"] = {**ident["control"], "runs": 2, "duration_s": 20, "lengths_s": [10, 20]}
-    # The singer path's 30 s (sized for the 1 s step, which 10 Hz cannot hold) at a third.
+    # The singer path's 25 s (sized for the 1 s step, which 10 Hz cannot hold) at 10 s.
     ident["paths"]["singer"] = {**ident["paths"]["singer"], "duration_s": 10, "segment_s": 5}
     # Its closed loop (seconds of the servo's sub-steps and python-control's import) is tested in
     # tests/test_idstudy.py; the pipeline's job is the same with it off.

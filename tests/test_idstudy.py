@@ -22,7 +22,7 @@ def cfg(default_config) -> dict:
     # The joint particles, the study's slowest tracker (numpy), at a fifth of their count: the
     # study's bookkeeping is under test here, tests/test_joint_pf.py tests the filter.
     sec["variants"]["joint_pf"] = {**sec["variants"]["joint_pf"], "n_particles": 100}
-    # The singer path at a third of its length (two 5 s segments), for the same reason:
+    # The singer path at 10 s (two 5 s segments), for the same reason:
     # tests/test_idstudy.py's one-second-step test runs the default's.
     sec["paths"]["singer"] = {**sec["paths"]["singer"], "duration_s": 10, "segment_s": 5}
     return config.validate(c)
@@ -187,7 +187,7 @@ def test_a_study_of_a_wall_path_alone_runs(cfg, tmp_path) -> None:
 
 def test_rows_as_long_as_the_segments_are_named(default_config) -> None:
     # The 1 s stride's rows span 5 s: the default jerk path's 2.5 s segments hold none whole,
-    # the singer path's 15 s segments do.
+    # the singer path's 12.5 s segments do.
     rows = {(r["tracker"], r["path"]): r for r in idstudy.stencil_rows(default_config)}
     assert rows[("rls_kf_bc", "jerk")]["span_s"] == pytest.approx(5.0)
     assert rows[("rls_pf", "singer")]["span_s"] == pytest.approx(0.1)
@@ -209,7 +209,7 @@ def test_identification_alone_is_what_the_tracker_uses(cfg) -> None:
 
 
 def test_the_one_second_step_identifies_the_first_singer_segment(default_config) -> None:
-    # The default singer path's 15 s segments at M = 50 (1 s): 500 rows inside each; bias
+    # The default singer path's 12.5 s segments at M = 50 (1 s): 375 rows inside each; bias
     # compensation returns a = -0.5 on the first segment, at M = 1 it does not (a far from
     # -0.5), and the second segment returns the join's a (its straddling rows in the memory).
     c = copy.deepcopy(default_config)
@@ -220,7 +220,7 @@ def test_the_one_second_step_identifies_the_first_singer_segment(default_config)
         for r in idstudy.stride_rows(c, "singer", data)
         if r["axis"] == "azimuth"
     }
-    assert rows[(50, 0)]["rows_inside"] == 500 and rows[(1, 1)]["rows_inside"] == 745
+    assert rows[(50, 0)]["rows_inside"] == 375 and rows[(1, 1)]["rows_inside"] == 620
     assert rows[(50, 0)]["a_median"] == pytest.approx(-0.5, abs=0.03)
     assert rows[(50, 0)]["a_p05"] > -0.6 and rows[(50, 0)]["a_p95"] < -0.4
     assert abs(rows[(1, 0)]["a_median"] + 0.5) > 0.3
