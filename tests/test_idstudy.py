@@ -67,7 +67,7 @@ def test_wall_path_at_scale_one_is_the_papers(cfg) -> None:
     from aptrack import scenario
 
     _, truth, starts, params = modelpaths.wall_path(cfg, (85.0, 35.0), 1.0)
-    scn = scenario.build(cfg["scenario"])
+    scn = scenario.build(cfg["scenario"], config.frame_period(cfg))
     np.testing.assert_array_equal(truth[0], scn.azimuth[4250:])
     np.testing.assert_allclose(starts, [0.0, 30.0])
     assert params is None
@@ -198,12 +198,13 @@ def test_rows_as_long_as_the_segments_are_named(default_config) -> None:
 def test_identification_alone_is_what_the_tracker_uses(cfg) -> None:
     # Fed by the measurements, the identification does not depend on its filter on a series
     # without gaps or gated samples: the same (a, b) at every step as rls_kf_bc's own.
-    from aptrack import experiment, trackers
+    from aptrack import configbase, experiment, trackers
 
     data = idstudy.path_measurements(cfg, "jerk")
     method, params = idstudy.tracker_options(cfg, idstudy.variants(cfg)["rls_kf_bc"])
-    res = trackers.track(data["z"], 0.02, method, seed=experiment.tracker_seed(cfg), **params)
-    alone = idstudy.identify_alone(data["z"], 0.02, method, params)
+    h = configbase.frame_period(cfg)
+    res = trackers.track(data["z"], h, method, seed=experiment.tracker_seed(cfg), **params)
+    alone = idstudy.identify_alone(data["z"], h, method, params)
     np.testing.assert_array_equal(alone, res.params)
     assert np.ptp(alone[..., 1]) > 0  # it identified something: b moved off its prior
 

@@ -43,7 +43,7 @@ import numpy as np
 
 from . import evaluate as evaluate_mod
 from . import experiment, identify, model, modelpaths, realmotion, trackers, unbiased
-from .config import ConfigError
+from .configbase import ConfigError, frame_period
 from .store import read_csv, save_csv, save_npz
 from .trackers import identification
 
@@ -93,20 +93,20 @@ def tracker_options(cfg: Mapping[str, Any], spec: Mapping[str, Any]) -> tuple[st
 
 def check(cfg: Mapping[str, Any]) -> None:
     """What the schema cannot say of the ``identification`` section (one-line ConfigError)."""
-    from .config import _check_bounds, _check_declared
+    from .configbase import check_bounds, check_declared
 
     sec = cfg["identification"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     for name, spec in variants(cfg).items():
         where = f"identification.variants.{name}"
         if "method" not in spec:
             raise ConfigError(where, f"{name!r} is not a defined variant, so it needs a method")
-        _check_declared(where, spec)
+        check_declared(where, spec)
         for key in sorted(k for k, v in spec.items() if v == "tuned"):
             raise ConfigError(f"{where}.{key}", "'tuned' is not available in this study")
         if trackers.entry(spec["method"]).needs_truth:
             raise ConfigError(where, f"{spec['method']!r} needs the truth, not measurements")
-        _check_bounds(cfg, where, spec)
+        check_bounds(cfg, where, spec)
     for i, name in enumerate(sec.get("stride_variants", [])):
         where = f"identification.stride_variants[{i}]"
         if name not in sec["variants"]:
@@ -167,7 +167,7 @@ def control_series(cfg: Mapping[str, Any], seed: np.random.SeedSequence) -> dict
     scales the same draws, so that the levels are paired.
     """
     c = cfg["identification"]["control"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     n = round(c["duration_s"] / h)
     runs = int(c["runs"])
     init, noise = seed.spawn(2)
@@ -198,7 +198,7 @@ def bias_rows(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
     """
     sec = cfg["identification"]
     c = sec["control"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     data = control_series(cfg, realmotion.noise_seed(int(cfg["seed"]), "identification/control"))
     rows = []
     for stride in sec["strides"]:
@@ -264,7 +264,7 @@ def join_rows(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
     guard or bounds when, and only when, the straddling rows are in.
     """
     sec = cfg["identification"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     rows = []
     for name, spec in sec["paths"].items():
         if spec["kind"] == "wall":
@@ -408,7 +408,7 @@ def stride_rows(
     """
     own = own or {}
     sec = cfg["identification"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     ref = reference_params(data, h)
     n_frames = np.diff(np.r_[np.round(data["starts"] / h), data["t"].size])
     rows = []
@@ -436,7 +436,7 @@ def run_path(
     the last item is :func:`stride_rows`' on the path.
     """
     sec = cfg["identification"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     data = path_measurements(cfg, name)
     t, truth, z = data["t"], data["truth"], data["z"]
     predictions, series = {}, {"t": t, "truth": truth, "starts": data["starts"]}
@@ -586,7 +586,7 @@ def stencil_rows(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
     A variant whose rows span a segment or more has no row inside a later segment: what it
     identifies there is the join's (a, b), whatever its estimator.
     """
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     out = []
     for name, spec in variants(cfg).items():
         method, params = tracker_options(cfg, spec)
@@ -678,7 +678,7 @@ def section(
     """The report's identification section (HTML), from the job's files."""
     folder = Path(folder)
     axis = cfg["metrics"]["tab1_axis"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     ratios = [
         r for r in read_csv(folder / "ratios.csv")
         if r["axis"] == axis and r["indicator"] == "rmse"

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from . import report, store
+from .config import frame_period
 from .report import HTML, table, with_ci
 
 #: What the report's own elements look like: folded parts and figures, in nbconvert's page.
@@ -100,7 +101,7 @@ class Context:
 
         self.config_path = config_path or report.config_path()
         self.cfg = config.load(self.config_path)
-        self.h = float(self.cfg["scenario"]["h"])
+        self.h = frame_period(self.cfg)
         self.axis = self.cfg["metrics"]["tab1_axis"]
         self.fov = float(self.cfg["metrics"]["fov_mrad"])
         self.runs = int(self.cfg["monte_carlo"]["runs"])
@@ -290,7 +291,7 @@ def rls_memory(cfg: Mapping[str, Any]) -> dict[str, float]:
     from . import trackers
 
     t = cfg["trackers"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     p0 = trackers.rls_prior_cov(t["rls_prior_std"], t["meas_std"], h)
     cap = float(t["rls_windup_factor"]) * float(np.max(np.diag(p0)))
     nominal = 1.0 / (1.0 - float(t["forgetting"]))
@@ -302,7 +303,7 @@ def rls_memory_text(cfg: Mapping[str, Any]) -> str:
     """What the forgetting factor and the wind-up guard leave of the identification's memory."""
     m = rls_memory(cfg)
     r = cfg["trackers"]["forgetting"]
-    h = float(cfg["scenario"]["h"])
+    h = frame_period(cfg)
     text = (
         f"**The identification's memory.** The forgetting factor r = {r:g} alone would give a "
         f"memory of 1/(1 - r) = {m['nominal_rows']:.0f} rows ({m['nominal_rows'] * h:g} s); "
@@ -887,8 +888,9 @@ def cost(ctx: Context) -> list:
     costs = measured["trackers"]
     return [
         "Measured while this report was built, on this machine (`aptrack.speed`, by the "
-        "pipeline's `cost` job, which may share the machine with another job; `make bench` "
-        "gives the fuller picture, alone), with filterpy's own filters beside them: the paper "
+        "pipeline's `cost` job, which asks for every core so that no other job runs beside "
+        "it; `make bench` gives the fuller picture), with filterpy's own filters beside them: "
+        "the paper "
         "dismisses IMM as too heavy for real time. The real-time factor is the processing time "
         "per second of data on one series at the config's sampling period: a tracker keeps up "
         "with its sensor when it is below 1. Batched is the Monte Carlo path (several runs at "
