@@ -122,12 +122,13 @@ identification:  # the full identification study (each key replaces the default'
   runs: 100  # paired runs per path: CIs about five times narrower than the default's 4
   closed: true  # every variant in the closed loop too, as the default: the full study's verdict in both loops
   strides: [1, 2, 5, 10, 15, 25, 35, 50]  # dense selection steps, 0.02 to 1 s
+  stride_variants: [rls_kf_stride, rls_kf_bc, rls_kf_directional]  # the online identification at every selection step with each estimator that runs there: plain least squares (its bias against M), bias compensation, and directional forgetting without the guard
   control: {a: -0.5, b: 0.01, duration_s: 60, runs: 200, lengths_s: [10, 20, 30, 60], noise_mrad: [0.05, 0.2, 1.0]}  # the default's control on ten times the runs, more lengths and a quarter of the sensor's noise too
   paths:  # the default's two model paths, longer, and the paper's path and the faster one
     paper: {kind: wall, window_s: [0, 120], rate_scale: 1}  # the paper's whole path
     fast: {kind: wall, window_s: [0, 30], rate_scale: 5}  # the paper's first circle with five times the angles: its 6 deg/s read as the turntable's slew rate (about five times our rates); longer windows of the scaled path leave the elevation's range
-    singer: {kind: singer, duration_s: 60, segment_s: 10, tau_s: 2.0, accel_mrad_s2: 50}  # six manoeuvres of 50 mrad/s^2 decaying with tau = 2 s
-    jerk: {kind: jerk, duration_s: 60, segment_s: 5, jerk_mrad_s3: 5}  # constant jerk of 5 mrad/s^3 switching sign every 5 s
+    singer: {kind: singer, duration_s: 60, segment_s: 15, tau_s: 2.0, accel_mrad_s2: 50}  # four manoeuvres of 50 mrad/s^2 decaying with tau = 2 s, in 15 s segments (the 1 s selection step's rows span 5 s: 10 s of rows inside each segment, the default's 7.5 s and more)
+    jerk: {kind: jerk, duration_s: 60, segment_s: 15, jerk_mrad_s3: 0.5}  # constant jerk of 0.5 mrad/s^3 in 15 s segments over the whole sign pattern +, -, -, +: 10 s of rows inside each segment at the 1 s selection step; the jerk scaled so that the rate stays bounded (its peak j L^2 = 112 mrad/s, the paper's 6 deg/s) and returns to 0 at the end
   variants:  # every variant: the baselines, the release's identification, and each reading that avoids the bias, in the Kalman filter and in the PF (the numpy engine: the compiled one refuses the stride)
     kalman: {}  # constant acceleration
     cv: {}  # constant velocity
