@@ -338,6 +338,7 @@ properties:
       lose_frames: {type: integer, minimum: 1, maximum: 100000}
       regain_frames: {type: integer, minimum: 1, maximum: 100000}
       handback: {enum: [reinit, resume]}
+      coast: {enum: [rate, model]}
       blackout_s:
         oneOf:
           - {type: "null"}

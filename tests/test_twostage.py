@@ -286,3 +286,55 @@ def test_the_hand_back_restarts_the_tracker_only_when_reinit_and_after_a_lost_tr
     assert len(calls) >= 1
     rows = np.sum(calls, axis=0)
     np.testing.assert_array_equal(rows, np.ones(4))
+
+
+def _blind_coast(coast, frames=400):
+    """A 2 s blackout from 2 s, bridged by a tracker whose model carries a wrong jerk.
+
+    ``kalman_params`` (0, 0.05) is a Kalman filter with b = 50 mrad/s^3 where the path has
+    none (an identified b as noisy as rls_pf's can be): in track the fine camera corrects it;
+    its own coast over the 2 s errs by b t^3 / 6 = 67 mrad, beyond the 25 mrad coarse field.
+    """
+    az, el = _path(frames=frames)
+    return loop.simulate(
+        az, H, "kalman", seed=4, elevation=el, sensor="two_stage", blackout_s=[2.0, 4.0],
+        coast=coast, kalman_params=[0.0, 0.05],
+    )
+
+
+def test_the_rate_memory_bridges_a_blackout_that_the_models_coast_never_recovers_from():
+    model, rate = _blind_coast("model"), _blind_coast("rate")
+    after = slice(round(4.0 / H), None)
+    # The previous rule: the model's coast carries the line of sight out of the coarse field,
+    # and with no camera on the spot it runs on (the error grows to the end).
+    assert not model.visible[:, -50:].any()
+    assert np.hypot(*np.moveaxis(model.error, 1, 0))[:, after].min() > 25e-3
+    # The rate memory: the spot is inside the coarse field when the blackout ends (the wrong
+    # model biases the tracker's rate in track too, so not the fine one), re-acquired, and the
+    # tracker has the gimbal again.
+    radial = np.hypot(*np.moveaxis(rate.error, 1, 0))
+    assert radial[:, after].max() < 25e-3
+    assert rate.visible[:, -50:].all() and not rate.coarse[:, -50:].any()
+
+
+def test_the_rate_memory_carries_the_switching_frames_set_point_at_its_rate():
+    r = _blind_coast("rate")
+    t = np.arange(r.coarse.shape[-1]) * H
+    dark = (t >= 2.0) & (t < 4.0)
+    # The coarse stage takes the gimbal, without a fix, lose_frames after the last fed frame
+    # (with latency 1, frame 101 is the first not fed): frame 105, and keeps it to the end.
+    switch = round(2.0 / H) + 5
+    assert r.coarse[:, switch : round(4.0 / H)].all()
+    assert not r.coarse[:, switch - 1].any()
+    held = dark & (np.arange(t.size) >= switch)
+    angle, rate_cmd = r.command[:, :, 0], r.command[:, :, 1]  # (runs, axes, T)
+    # The rate set-point is constant and the angle moves at it, frame to frame, exactly.
+    first = rate_cmd[..., [switch]].repeat(held.sum(), -1)
+    np.testing.assert_array_equal(rate_cmd[..., held], first)
+    step = np.diff(angle[..., held], axis=-1)
+    np.testing.assert_allclose(step, rate_cmd[..., held][..., 1:] * H, rtol=1e-9, atol=1e-15)
+
+
+def test_the_coast_option_is_checked():
+    with pytest.raises(ValueError, match="coast"):
+        twostage.options({"coast": "hold"})

@@ -192,6 +192,16 @@ HANDBACK_WORDS = {
     "re-initialises it if the coasted state is stale)",
 }
 HANDBACK_INDICATORS = {"lose_tracking": "out of lock / s", "rmse": "RMSE / mrad"}
+COAST_WORDS = {
+    "rate": " (`loop.coast: rate`): its filter with a current fix; without one (a blackout, or "
+    "the spot outside the coarse field too) the tracker's set-point of that frame carried at its "
+    "rate, the rate memory of a tracking radar, until a centroid arrives. Over seconds a constant "
+    "rate predicts the path better than any tracker's model with an acceleration state, whose "
+    "acceleration noise grows as t^2 and an identified jerk as t^3 (aptrack.twostage gives the "
+    "measurement); a model's coast with no camera on the spot never ends",
+    "model": ", if the coarse camera has a current fix (`loop.coast: model`: without one the "
+    "tracker keeps the gimbal and coasts on its own model for as long as no camera sees the spot)",
+}
 
 
 def handback_rows(rows: Sequence[Mapping[str, str]]) -> list[dict[str, str]]:
@@ -278,6 +288,7 @@ def handover_text(cfg: Mapping[str, Any], rows: Sequence[Mapping[str, str]]) -> 
         every * frame_period(cfg), loop["coarse_meas_std"], loop["coarse_process_noise"]
     )
     table = handover_rows(rows)
+    coast = COAST_WORDS[loop["coast"]]
     return f"""
 **The two-stage sensor** (`loop.sensor: two_stage`, aptrack.twostage; the default is the single
 fine camera). A coarse camera of {loop["coarse_fov"] * 1e3:g} mrad half-angle,
@@ -289,9 +300,8 @@ alpha {alpha:.2f}, beta {beta:.2f}), which drives the gimbal, with its rate fed 
 while the fine camera has lost the spot. The rule, per run: the run starts on the coarse camera;
 {loop["regain_frames"]} frames in a row with a fine measurement hand the gimbal to the tracker,
 {HANDBACK_WORDS[back]};
-{loop["lose_frames"]} frames in a row without one hand it to the coarse camera, if the coarse
-camera has a current fix (in a blackout neither camera sees, and the tracker's own coast is the
-better predictor). The two counts are the hysteresis. Each case on the first
+{loop["lose_frames"]} frames in a row without one hand it to the coarse stage{coast}.
+The two counts are the hysteresis. Each case on the first
 {study["duration_s"]:g} s of Tab. 1's closed loop, {table and rows[0]["runs"]} paired runs, radial
 error (out of lock: the time beyond the {cfg["metrics"]["fov_mrad"]:g} mrad zone, start-up
 included; a single camera that never acquires is charged the whole window):

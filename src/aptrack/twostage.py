@@ -65,11 +65,28 @@ tracker is given a fine measurement at it (the fine camera saw the spot L frames
     ``innovation_gate`` predictive std ``reacquire_after`` times in a row (``regain_frames``
     exceeds ``reacquire_after`` plus the latency, so it has done so by then). Right when a
     filter's coasted covariance is honest; the report measures both.
-- Fine to coarse: ``lose_frames`` frames in a row without a fine measurement, at the first such
-  frame at which the coarse camera has a current fix (the latest exposure whose centroid has
-  arrived held the spot); the coarse estimator commands from that frame on and the tracker
-  coasts on NaN. When neither camera sees the spot (a blackout) the fine tracker keeps the
-  gimbal and coasts on its own model, a better predictor than the coarse loop's constant rate.
+- Fine to coarse: ``lose_frames`` frames in a row without a fine measurement; the coarse stage
+  commands from that frame on and the tracker coasts on NaN. What it commands (``coast``):
+
+  * ``rate`` (the default): with a current fix (the latest exposure whose centroid has arrived
+    held the spot) the coarse estimator; without one (neither camera sees the spot: a blackout,
+    or the spot outside the coarse field too) the tracker's set-point of the switching frame
+    carried at its rate, c_k = (r_s + r'_s (k - s) h, r'_s) (rate memory, the coast of a
+    tracking radar that has lost its target), until the coarse estimator has a centroid exposed
+    after the switch. Why not the tracker's own model: over seconds its extrapolation is worse
+    than a constant rate on this path, for every tracker with an acceleration state. Its
+    acceleration estimate (1.4 mrad/s^2 rms of noise in track) enters the coast as e t^2 / 2,
+    and an identified b (``rls_pf``, ``rls_kf``: noise-dominated, +-20 mrad/s^3 across runs
+    where the path's jerk is about 0) as b t^3 / 6. Over 3 s of coast (13 start times on the
+    path, 10 runs, open loop) the model's coast errs by a median 7.4 mrad for ``kalman`` and
+    19.9 for ``rls_pf`` (36% of its coasts beyond the 25 mrad coarse field, so the spot is never
+    found again), the rate memory by 3.7 for both (at most 11.4). And a coast with no end
+    carries the line of sight away by the model's polynomial for as long as no camera sees the
+    spot (1.5 rad in 10 s after a 3 s blackout on the moving base), where the rate memory
+    drifts linearly. The tracker takes the gimbal back by the coarse-to-fine rule above.
+  * ``model``: the coarse stage takes the gimbal only with a current fix; without one the fine
+    tracker keeps it and coasts on its own model for as long as neither camera sees the spot
+    (the previous rule).
 
 The two counts make the rule hysteretic: a spot grazing the fine field's edge, in and out from
 frame to frame, neither counts up, so it does not make the gimbal chatter between the cameras.
@@ -92,6 +109,7 @@ from numpy.typing import NDArray
 
 SENSORS = ("single", "two_stage")
 HANDBACKS = ("reinit", "resume")
+COASTS = ("rate", "model")
 #: The sensor's defaults (the config's ``loop`` section), SI units, each with its reason.
 DEFAULTS: dict[str, Any] = {
     "sensor": "single",  # the fine camera alone: the closed loop of Tab. 1
@@ -103,6 +121,7 @@ DEFAULTS: dict[str, Any] = {
     "lose_frames": 5,  # 0.1 s without the fine spot: one coarse frame, past a short fade
     "regain_frames": 10,  # 0.2 s of fine spot: past the trackers' re-initiation (5 frames)
     "handback": "reinit",  # the tracker restarts on the fine spot: its state lost the spot
+    "coast": "rate",  # with neither camera on the spot: the set-point's rate memory, not the model
     "blackout_s": None,  # [start, end) s with the beacon hidden from both cameras; None = none
 }
 COUNT_KEYS = ("coarse_latency_frames", "lose_frames", "regain_frames")
@@ -115,6 +134,8 @@ def options(params: dict[str, Any]) -> dict[str, Any]:
         raise ValueError(f"sensor must be one of {SENSORS}, got {opts['sensor']!r}")
     if opts["handback"] not in HANDBACKS:
         raise ValueError(f"handback must be one of {HANDBACKS}, got {opts['handback']!r}")
+    if opts["coast"] not in COASTS:
+        raise ValueError(f"coast must be one of {COASTS}, got {opts['coast']!r}")
     for key in ("coarse_fov", "coarse_meas_std", "coarse_rate_hz", "coarse_process_noise"):
         value = float(opts[key])
         if not (np.isfinite(value) or key == "coarse_fov") or not value > 0:
@@ -271,6 +292,17 @@ class Sensor:
     _centroids: dict[int, NDArray[np.float64]]
     tracker: Any = None
     restarts: NDArray[np.int64] | None = None
+    # The rate memory (``coast: rate``) per row: the set-point, its rate and the frame it holds
+    # from (NaN: none).
+    _memory: NDArray[np.float64] | None = None
+    _memory_rate: NDArray[np.float64] | None = None
+    _memory_k: NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        rows = self.runs * self.axes
+        self._memory = np.full(rows, np.nan)
+        self._memory_rate = np.full(rows, np.nan)
+        self._memory_k = np.full(rows, np.nan)
 
     def fine_seen(self, k: int, seen: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """The fine camera's gate (runs,) at frame k, with the blackout."""
@@ -311,7 +343,17 @@ class Sensor:
         # The first fed frame of a count on the coarse camera, after a track the tracker held
         # (not the acquisition's first hand-over, which is a start already).
         first = rule.coarse & fed & (rule.count == 0) & (rule.to_fine > 0)
-        coarse = rule.step(fed, fix.reshape(self.runs, A).all(axis=1))
+        fix_runs = fix.reshape(self.runs, A).all(axis=1)
+        was_coarse = rule.coarse.copy()
+        coarse = rule.step(fed, None if self.opts["coast"] == "rate" else fix_runs)
+        if self.opts["coast"] == "rate":
+            # A switch without a fix: the rows' set-point of this frame, carried at its rate
+            # until the coarse estimator has a centroid exposed after the switch.
+            blind = np.repeat(coarse & ~was_coarse & ~fix_runs, A)
+            if blind.any():
+                self._memory = np.where(blind, angle, self._memory)
+                self._memory_rate = np.where(blind, rate, self._memory_rate)
+                self._memory_k = np.where(blind, k, self._memory_k)
         if self.opts["handback"] == "reinit" and self.tracker is not None and first.any():
             # This frame's update went into the stale state: the restarted filter hands over
             # at the next fed frame, regain_frames - 1 fine frames before it takes the gimbal.
@@ -321,6 +363,13 @@ class Sensor:
         if not coarse.any():
             return angle, rate
         c_angle, c_rate = self.estimator.command((k + 0.5) * self.h)
+        if self.opts["coast"] == "rate":
+            # Rate memory where the estimator's state is older than the switch (or unset).
+            mem = np.isfinite(self._memory) & ~(self.estimator.t >= self._memory_k * self.h)
+            if mem.any():
+                carried = self._memory + self._memory_rate * (k - self._memory_k) * self.h
+                c_angle = np.where(mem, carried, c_angle)
+                c_rate = np.where(mem, self._memory_rate, c_rate)
         rows = np.repeat(coarse, A)
         return np.where(rows, c_angle, angle), np.where(rows, c_rate, rate)
 
