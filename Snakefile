@@ -417,12 +417,20 @@ rule airborne:
 
 
 # The two-stage sensor's hand-over (aptrack.twostage): airborne.handover's cases, single camera
-# and two-stage, one job. No airborne.handover: no job.
-HANDOVER = ["data/airborne/handover.csv"] if AIRBORNE and AIRBORNE.get("handover") else []
+# and two-stage, and airborne.matrix's every tracker still and moving, with and without the
+# coarse camera, one job (a header-only matrix.csv without airborne.matrix). No
+# airborne.handover: no job.
+HANDOVER = (
+    ["data/airborne/handover.csv", "data/airborne/matrix.csv"]
+    if AIRBORNE and AIRBORNE.get("handover")
+    else []
+)
 
 
 def handover_tuned():
-    return bool(HANDOVER) and any(loop_tuned(v) for v in AIRBORNE["handover"]["variants"])
+    variants = [*AIRBORNE["handover"]["variants"], *(AIRBORNE.get("matrix") or {}).get(
+        "variants", [])] if HANDOVER else []
+    return any(loop_tuned(v) for v in variants)
 
 
 rule airborne_handover:
@@ -431,7 +439,8 @@ rule airborne_handover:
         measurements="data/measurements.npz",
         tuning=lambda w: ["data/tuning.csv"] if handover_tuned() else [],
     output:
-        "data/airborne/handover.csv",
+        handover="data/airborne/handover.csv",
+        matrix="data/airborne/matrix.csv",
     params:
         cfg=sections(
             "seed", "frames", "scenario", "measurement", "trackers", "variants", "loop", "metrics",
@@ -446,7 +455,7 @@ rule airborne_handover:
         ENV
     shell:
         "python -m aptrack airborne-handover --measurements {input.measurements:q}"
-        " {params.tuning} --out {output:q} > {log:q} 2>&1"
+        " {params.tuning} --out {output.handover:q} --matrix {output.matrix:q} > {log:q} 2>&1"
 
 
 rule airborne_figure:

@@ -169,10 +169,15 @@ airborne:  # the terminal on the moving base: the closed loop's trackers with th
     duration_s: 10.0  # the first seconds of the path: the acquisition and the blackout both fall in them, and a single camera that has lost the spot stays lost (it is charged the rest of this window); config/large.yaml runs the whole 120 s
     conditions: [still, encoder]  # the lab's still base, and the aircraft (airborne.platform) with the encoder servo, whose tracker must follow the aircraft's attitude too (config/large.yaml adds inertial)
     variants: [rls_pf, kalman, oracle]  # the paper's pair and the oracle (the true angle commanded once the fine camera holds the spot): each needs its entry in loop.variants
-    handbacks: [reinit, resume]  # the two-stage sensor run with each hand-back (loop.handback): the re-initialised default and the resumed state, paired, for what the choice changes
+    handbacks: [reinit]  # the two-stage sensor run with each hand-back (loop.handback): the loop's own alone, the default's time budget (the every-tracker matrix below takes its place); config/large.yaml sets the resumed state beside it, paired, for what the choice changes
     cases:  # what the coarse camera is for, each a set of dotted loop overrides
       offset: {loop.initial_offset: 1.5e-2}  # 15 mrad per axis (21 mrad radial) of initial pointing error: outside the 5 mrad fine field, inside the 25 mrad coarse one, a terminal pointed open loop from navigation data
       blackout: {loop.blackout_s: [5.0, 6.0]}  # the beacon hidden from both cameras for 1 s once tracking has settled: a cloud, or the airframe's own shadow
+  matrix:  # every tracker with the platform still and moving, with the fine camera alone and with the two-stage sensor (at loop.handback), on Tab. 1's own start, the same runs, noise and seeds (paired; aptrack.airborne_study.run_matrix)
+    runs: 4  # the first runs of Tab. 1's closed loop: the fewest that give an interval, the default's time budget (config/large.yaml runs 100)
+    duration_s: 6.0  # the first seconds of the path: the acquisition, where the two-stage sensor acts, and three time constants of the attitude wander after it; each closed-loop run costs the same per frame whatever the run count (the loop's frame is stepped from Python), so the window, not the runs, is the budget's lever (config/large.yaml runs the whole 120 s)
+    conditions: [still, encoder]  # the lab's still base, and the aircraft (airborne.platform) with the encoder servo, as the hand-over study's: the mode in which the tracker, not a gyro, must follow the base's attitude, so the one where trackers can differ (the stabilised gimbal's line of sight moves by tens of urad; config/large.yaml adds every mode)
+    variants: [rls_pf, rls_pf_fixed, rls_pf_plain, kalman, kalman_tuned, rls_kf, cv, singer, cs, imm, ghk, oracle]  # the paper's PF and its variants, the paper's Kalman and the tuned one, the identification in a Kalman filter, each baseline family at its rule-of-thumb setting, and the oracle (config/large.yaml adds the tuned baselines)
 
 metrics:  # Tab. 1's indicators, which the paper names but does not define (definitions in aptrack.metrics)
   fov_mrad: 3.0  # the fine-tracking field of view, mrad: the paper's 3 mrad, taken as the error radius (lock while |error| <= fov), since the paper compares error margins with it directly

@@ -175,6 +175,11 @@ airborne:  # the full moving-base matrix: every closed-loop variant, every stabi
       blackout: {loop.blackout_s: [5.0, 6.0]}  # 1 s hidden once tracking has settled
       short_blackout: {loop.blackout_s: [5.0, 5.3]}  # 0.3 s: the tracker's coast should bridge it
       long_blackout: {loop.blackout_s: [30.0, 33.0]}  # 3 s, on a later stretch of the path
+  matrix:  # every closed-loop variant in every condition, single camera and two-stage, 100 runs, the whole path
+    runs: 100  # Tab. 1's closed-loop runs
+    duration_s: 120.0  # the whole path
+    conditions: [still, inertial, feedforward, encoder]  # the still base and every mode on the aircraft
+    variants: [rls_pf, kalman, rls_kf, rls_pf_fixed, kalman_tuned, rls_pf_plain, cv, cv_tuned, singer, singer_tuned, cs, cs_tuned, imm, imm_tuned, ghk, ghk_tuned, oracle]  # every closed-loop variant (loop.variants above)
   sweeps:  # each point reruns the study, still and moving, at its settings
     vibration:  # the vibration's level: the broadband part and the lines scaled together
       - {platforms.aircraft.vibration_urad: 100.0, platforms.aircraft.lines: [{f_hz: 12.0, urad: 130.0, width_hz: 0.5}, {f_hz: 60.0, urad: 70.0, width_hz: 1.0}]}  # about three times the default: a rougher airframe

@@ -418,6 +418,23 @@ properties:
             additionalProperties:
               type: object
               propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_.]*$"}
+      matrix:
+        type: object
+        additionalProperties: false
+        required: [runs, duration_s, conditions, variants]
+        properties:
+          runs: {type: integer, minimum: 2, maximum: 100000}
+          duration_s: {$ref: "#/$defs/positive"}
+          conditions:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {enum: [still, inertial, feedforward, encoder]}
+          variants:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: string}
       sweeps:
         type: object
         propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}

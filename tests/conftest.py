@@ -83,6 +83,11 @@ def tiny_config(base: dict) -> dict:
     ident["closed"] = False
     cfg["airborne"] = {**cfg["airborne"], "runs": 2}  # the moving base on both runs
     cfg["airborne"]["handover"] = {**cfg["airborne"]["handover"], "runs": 2}
+    # The every-tracker matrix on a Kalman filter and the oracle: every variant runs the same
+    # code path, and each costs the same per frame however few the runs.
+    cfg["airborne"]["matrix"] = {
+        **cfg["airborne"]["matrix"], "runs": 2, "variants": ["kalman", "oracle"]
+    }
     # The cost section's timings on short series: the job runs, in a second or two.
     cfg["cost"] = {"steps": 50, "batch": 2, "trajectory_steps": 50, "trajectory_runs": 1}
     return cfg

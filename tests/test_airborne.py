@@ -267,3 +267,109 @@ def test_the_sweep_table_reads_every_point(tmp_path):
     assert table[0]["rls_pf within 3 dB / %"].startswith("90")
     assert table[0]["kalman within 3 dB / %"] == ""
     assert "in 1 of the 2 points" in airborne_report.sweeps_text(cfg, tmp_path)
+
+
+# --- the every-tracker matrix (airborne.matrix) -----------------------------------------------
+
+
+def _default_cfg():
+    import copy
+
+    import yaml
+
+    return copy.deepcopy(yaml.safe_load(config.DEFAULT_CONFIG.read_text()))
+
+
+@pytest.mark.parametrize(
+    "mutate, key",
+    [
+        (lambda m: m.update(variants=["kalman", "nope"]), "airborne.matrix.variants[1]"),
+        (lambda m: m.update(conditions=["still", "feedforward"]), "airborne.matrix.conditions[1]"),
+        (lambda m: m.update(runs=10**4), "airborne.matrix.runs"),
+        (lambda m: m.update(duration_s=1000.0), "airborne.matrix.duration_s"),
+    ],
+)
+def test_bad_matrix_values_name_their_key(mutate, key):
+    cfg = _default_cfg()
+    mutate(cfg["airborne"]["matrix"])
+    with pytest.raises(config.ConfigError) as err:
+        config.validate(cfg)
+    assert err.value.key == key
+
+
+def test_the_matrix_is_every_condition_with_and_without_the_coarse_camera_at_tab1s_start():
+    from aptrack import airborne_study
+
+    cfg = config.validate(_default_cfg())
+    study = airborne_study.matrix_study(cfg)
+    points = airborne_study.handover_points(cfg, study)
+    m = cfg["airborne"]["matrix"]
+    want = [(c, s) for c in m["conditions"] for s in ("single", "two_stage")]
+    got = [(c if c == "still" else c.split("_", 1)[1], s) for _, c, s, _, _ in points]
+    assert got == want
+    for case, cond, sensor, back, pcfg in points:
+        assert case == "plain"
+        # Tab. 1's own start: the loop's offset, no blackout; the loop's own hand-back.
+        assert pcfg["loop"]["initial_offset"] == cfg["loop"]["initial_offset"]
+        assert pcfg["loop"]["blackout_s"] is None and pcfg["loop"]["sensor"] == sensor
+        assert back == ("-" if sensor == "single" else cfg["loop"]["handback"])
+        assert pcfg["loop"]["platform"] == (None if cond == "still" else "aircraft")
+    del cfg["airborne"]["matrix"]
+    assert airborne_study.matrix_study(cfg) is None
+    assert airborne_study.run_matrix(cfg, {}) == []
+
+
+def test_the_matrix_rows_are_the_closed_loops_own_indicators_and_the_links():
+    from aptrack import airborne_study, evaluate, experiment
+
+    cfg = config.validate(_default_cfg())
+    cfg["airborne"]["matrix"] = {
+        "runs": 2, "duration_s": 1.0, "conditions": ["still"], "variants": ["kalman"]
+    }
+    frames = 60
+    az, el = smooth(1, frames)
+    truth = np.stack([az[0], el[0]])
+    rng = np.random.default_rng(0)
+    data = {"t": np.arange(frames) * H, "truth": truth,
+            "z": truth + 2e-4 * rng.standard_normal((3, 2, frames))}
+    rows = airborne_study.run_matrix(cfg, data)
+    got = {(r["sensor"], r["indicator"]): r for r in rows}
+    assert {s for s, _ in got} == {"single", "two_stage"}
+    assert {i for _, i in got} == set(airborne_study.MATRIX_INDICATORS)
+    # The single camera's cell is the closed loop on the first runs over the window.
+    n = round(1.0 / H)
+    sub = {"t": data["t"][:n], "truth": truth[:, :n], "z": data["z"][:2, :, :n]}
+    pointing = {"kalman": experiment.run_closed(cfg, "kalman", sub).pointing}
+    per_run, errors = experiment.evaluate(sub["truth"], sub["t"], pointing, cfg)
+    rmse = per_run["kalman"]["radial"]["rmse"] * evaluate.SCALE["rmse"]
+    assert got[("single", "rmse")]["mean"] == pytest.approx(rmse.mean(), rel=1e-12)
+    within = airborne_study.link_per_run(errors["kalman"]["radial"], sub["t"], cfg)["within_3db"]
+    assert got[("single", "within_3db")]["mean"] == pytest.approx(within.mean(), rel=1e-12)
+    assert got[("single", "handovers")]["mean"] == 0.0
+    assert all(r["runs"] == 2 for r in rows)
+
+
+def test_the_matrix_table_puts_every_cell_beside_each_tracker():
+    from aptrack import airborne_report
+
+    def row(tracker, cond, sensor, ind, mean):
+        return {"case": "plain", "condition": cond, "sensor": sensor, "handback": "-",
+                "tracker": tracker, "indicator": ind, "mean": str(mean),
+                "ci_low": str(mean - 0.01), "ci_high": str(mean + 0.01), "runs": "4"}
+
+    rows = [
+        row(v, c, s, "rmse", m)
+        for v, m in (("rls_pf", 0.2), ("kalman", 0.1), ("oracle", 0.05))
+        for c in ("still", "aircraft_encoder") for s in ("single", "two_stage")
+    ]
+    table = airborne_report.matrix_rows(rows)
+    assert [r["tracker"] for r in table] == ["rls_pf", "kalman", "oracle"]
+    assert list(table[0])[1:] == [
+        f"RMSE / mrad, {c}, {s}" for c in ("still", "aircraft_encoder")
+        for s in ("single", "two-stage")
+    ]
+    cfg = config.validate(_default_cfg())
+    text = airborne_report.matrix_text(cfg, rows)
+    # The lowest tracker leaves the oracle out; the paper's pair by their intervals.
+    assert "still, single: lowest kalman 0.100 mrad, Kalman / PF 0.500 (intervals apart)" in text
+    assert "not in this config" in airborne_report.matrix_text(cfg, [])

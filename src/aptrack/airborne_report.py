@@ -5,10 +5,11 @@ files (``data/airborne/<sweep>/<point>_{indicators,ratios,rejection}.csv``,
 :mod:`aptrack.airborne_study`); the notebook displays it and the link figure. The words are
 generated from the numbers; the claim row says whether the paper's comparison (Kalman / PF
 RMSE) survives on the moving base, by the paired ratio's interval (:func:`claim_row` is that
-row of the report's claims table). It also sets the two-stage sensor's hand-backs side by side
-(``data/airborne/handover.csv``), tabulates the ``airborne.sweeps`` points
-(``data/airborne/<sweep>/<point>_*.csv``) and says, with the line of sight's jitter above the
-camera loop's ceiling, why no fast steering mirror is built.
+row of the report's claims table). It also tabulates every tracker with the base still and
+moving, with and without the coarse camera (``data/airborne/matrix.csv``), sets the two-stage
+sensor's hand-backs side by side (``data/airborne/handover.csv``), tabulates the
+``airborne.sweeps`` points (``data/airborne/<sweep>/<point>_*.csv``) and says, with the line of
+sight's jitter above the camera loop's ceiling, why no fast steering mirror is built.
 """
 
 from __future__ import annotations
@@ -311,6 +312,60 @@ Time out of lock, single camera -> two-stage: {"; ".join(parts)}.
 {handback_text(rows)}"""
 
 
+MATRIX_LABELS = {"rmse": "RMSE / mrad", "within_3db": "within 3 dB / %",
+                 "lose_tracking": "out of lock / s"}
+
+
+def _cell(r: Mapping[str, str]) -> str:
+    return f"{r['condition']}, {'two-stage' if r['sensor'] == 'two_stage' else 'single'}"
+
+
+def matrix_rows(rows: Sequence[Mapping[str, str]]) -> list[dict[str, str]]:
+    """One row per tracker: each of :data:`MATRIX_LABELS` in each condition and sensor (CI)."""
+    out: dict[str, dict[str, str]] = {}
+    for r in rows:
+        if r["indicator"] not in MATRIX_LABELS:
+            continue
+        row = out.setdefault(r["tracker"], {"tracker": r["tracker"]})
+        k = SCALE.get(r["indicator"], 1.0)
+        row[f"{MATRIX_LABELS[r['indicator']]}, {_cell(r)}"] = report.with_ci(
+            float(r["mean"]) * k, float(r["ci_low"]) * k, float(r["ci_high"]) * k
+        )
+    columns = list(dict.fromkeys(c for row in out.values() for c in row))
+    return [{c: row.get(c, "") for c in columns} for row in out.values()]
+
+
+def matrix_text(cfg: Mapping[str, Any], rows: Sequence[Mapping[str, str]]) -> str:
+    """The every-tracker matrix's paragraph and table (``data/airborne/matrix.csv``)."""
+    m = (cfg.get("airborne") or {}).get("matrix")
+    if not m or not rows:
+        return ("\n**Every tracker, still and moving, with and without the coarse camera**: "
+                "not in this config (`airborne.matrix`).\n")
+    rmse = {(r["tracker"], _cell(r)): r for r in rows if r["indicator"] == "rmse"}
+    cells = list(dict.fromkeys(c for _, c in rmse))
+    parts = []
+    for c in cells:
+        by = {v: float(r["mean"]) for (v, cc), r in rmse.items() if cc == c and v != "oracle"}
+        best = min(by, key=by.get)
+        pair = ""
+        if ("kalman", c) in rmse and ("rls_pf", c) in rmse:
+            k, p = rmse[("kalman", c)], rmse[("rls_pf", c)]
+            apart = float(k["ci_high"]) < float(p["ci_low"]) or float(p["ci_high"]) < float(
+                k["ci_low"])
+            pair = (f", Kalman / PF {report.fmt(float(k['mean']) / float(p['mean']))}"
+                    f" ({'intervals apart' if apart else 'intervals overlap'})")
+        parts.append(f"{c}: lowest {best} {report.fmt(by[best])} mrad{pair}")
+    table = matrix_rows(rows)
+    return f"""
+**Every tracker, still and moving, with and without the coarse camera** (`airborne.matrix`:
+{len(table)} variants, the oracle included, on the first {rows[0]["runs"]} runs and
+{m["duration_s"]:g} s of Tab. 1's closed loop, from its own start; the two-stage sensor at the
+loop's hand-back; the platform moving as `{cfg["airborne"]["platform"]}`; radial error, the
+indicators from the first settled lock as Tab. 1's). RMSE per cell: {"; ".join(parts)}.
+
+{_md_table(table, list(table[0]))}"""
+
+
 def section(cfg: Mapping[str, Any], root: str | Path = ".") -> str:
     """The report's airborne section as Markdown, from the study's files under ``root``."""
     a = cfg.get("airborne")
@@ -327,6 +382,8 @@ def section(cfg: Mapping[str, Any], root: str | Path = ".") -> str:
     runs = ind[0]["runs"] if ind else "0"
     path = Path(root) / "data" / "airborne" / "handover.csv"
     handover = handover_text(cfg, read_csv(path)) if a.get("handover") else ""
+    matrix_path = Path(root) / "data" / "airborne" / "matrix.csv"
+    matrix = matrix_text(cfg, read_csv(matrix_path) if matrix_path.exists() else [])
     sweeps = sweeps_text(cfg, root)
     text = f"""## The airborne terminal
 The paper's terminal is airborne; its test bed, and our closed loop, hold it still. Here the
@@ -359,6 +416,7 @@ Gaussian beam of 1/e^2 half-angle {a["divergence_mrad"]:g} mrad, an outage being
 **Does the paper's comparison survive on a moving platform?** {claim_text(verdict_rows)}
 
 {_md_table(verdict_rows, ["condition", "indicator", "Kalman/PF [95% CI]", "verdict"])}
+{matrix}
 {handover}
 {sweeps}
 {mirror_text(cfg, rej)}"""

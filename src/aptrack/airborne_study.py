@@ -181,25 +181,29 @@ SENSORS = ("single", "two_stage")
 NO_HANDBACK = "-"
 
 
-def handbacks(cfg: Mapping[str, Any]) -> list[str]:
-    """The two-stage sensor's hand-backs the study runs.
+def handbacks(cfg: Mapping[str, Any], study: Mapping[str, Any] | None = None) -> list[str]:
+    """The two-stage sensor's hand-backs a study runs.
 
-    ``airborne.handover.handbacks``, or the loop's own (``loop.handback``).
+    ``study``'s ``handbacks`` (default study: ``airborne.handover``), or the loop's own
+    (``loop.handback``).
     """
     from . import twostage
 
     own = cfg["loop"].get("handback", twostage.DEFAULTS["handback"])
-    return list(cfg["airborne"]["handover"].get("handbacks") or [own])
+    study = cfg["airborne"]["handover"] if study is None else study
+    return list(study.get("handbacks") or [own])
 
 
-def handover_points(cfg: Mapping[str, Any]) -> list[tuple[str, str, str, str, dict]]:
-    """(case, condition, sensor, hand-back, config) of every point of ``airborne.handover``.
+def handover_points(
+    cfg: Mapping[str, Any], study: Mapping[str, Any] | None = None
+) -> list[tuple[str, str, str, str, dict]]:
+    """(case, condition, sensor, hand-back, config) of every point of a study.
 
-    The single camera has no hand-back (``-``); the two-stage sensor runs each of
-    :func:`handbacks`.
+    ``study``: ``airborne.handover`` (None) or :func:`matrix_study`. The single camera has no
+    hand-back (``-``); the two-stage sensor runs each of :func:`handbacks`.
     """
     a = cfg["airborne"]
-    study = a["handover"]
+    study = a["handover"] if study is None else study
     out = []
     for case, overrides in study["cases"].items():
         for cond in study["conditions"]:
@@ -207,7 +211,7 @@ def handover_points(cfg: Mapping[str, Any]) -> list[tuple[str, str, str, str, di
             base.update({} if cond == STILL else {"loop.stabilisation": cond})
             name = STILL if cond == STILL else f"{a['platform']}_{cond}"
             for sensor in SENSORS:
-                for back in [NO_HANDBACK] if sensor == "single" else handbacks(cfg):
+                for back in [NO_HANDBACK] if sensor == "single" else handbacks(cfg, study):
                     point = {**base, **overrides, "loop.sensor": sensor}
                     point.update({} if back == NO_HANDBACK else {"loop.handback": back})
                     pcfg = config_mod.apply_overrides(cfg, point)
@@ -215,20 +219,57 @@ def handover_points(cfg: Mapping[str, Any]) -> list[tuple[str, str, str, str, di
     return out
 
 
-def run_handover(
+#: The every-tracker matrix's indicators: Tab. 1's four, the link's two, and the hand-over's.
+MATRIX_INDICATORS = (*evaluate.INDICATORS, *LINK_INDICATORS, "handovers", "coarse_s")
+#: The matrix's one case: Tab. 1's own start (its initial offset, no blackout).
+MATRIX_CASE = "plain"
+
+
+def matrix_study(cfg: Mapping[str, Any]) -> dict[str, Any] | None:
+    """``airborne.matrix`` as a hand-over study of one case (None: no matrix).
+
+    Every variant of ``airborne.matrix.variants`` in each of its conditions, with the fine
+    camera alone and with the two-stage sensor at the loop's own hand-back, on Tab. 1's start.
+    """
+    m = (cfg.get("airborne") or {}).get("matrix")
+    if not m:
+        return None
+    return {**m, "cases": {MATRIX_CASE: {}}, "handbacks": None}
+
+
+def run_matrix(
     cfg: Mapping[str, Any], data: Mapping[str, np.ndarray], tuning: str | None = None
+) -> list[dict[str, Any]]:
+    """Every tracker with the platform still and moving, single camera and two-stage.
+
+    Rows as :func:`run_handover`'s (case ``plain``), with :data:`MATRIX_INDICATORS`; none
+    without ``airborne.matrix``.
+    """
+    study = matrix_study(cfg)
+    if study is None:
+        return []
+    return run_handover(cfg, data, tuning, study, MATRIX_INDICATORS)
+
+
+def run_handover(
+    cfg: Mapping[str, Any],
+    data: Mapping[str, np.ndarray],
+    tuning: str | None = None,
+    study: Mapping[str, Any] | None = None,
+    indicators: tuple[str, ...] = HANDOVER_INDICATORS,
 ) -> list[dict[str, Any]]:
     """The hand-over study's rows: mean and CI per point, variant and indicator.
 
-    A point is a case, condition, sensor and hand-back (:func:`handover_points`).
+    A point is a case, condition, sensor and hand-back (:func:`handover_points`); ``study``:
+    ``airborne.handover`` (None) or :func:`matrix_study`'s.
 
     Each point runs the variants on the first ``runs`` runs over the first ``duration_s`` of
     Tab. 1's closed loop (radial error). ``handovers``: times the coarse camera took the gimbal
     from the tracker (0 with the single camera); ``coarse_s``: the time it drove, the initial
     acquisition included; ``reacquisition_time`` after a case's blackout
-    (:func:`aptrack.evaluate.reacquisition`).
+    (:func:`aptrack.evaluate.reacquisition`); the link's indicators (:func:`link_per_run`).
     """
-    study = cfg["airborne"]["handover"]
+    study = cfg["airborne"]["handover"] if study is None else study
     h = config_mod.frame_period(cfg)
     n = min(data["t"].size, round(float(study["duration_s"]) / h))
     runs = int(study["runs"])
@@ -238,18 +279,21 @@ def run_handover(
         "z": data["z"][:runs, ..., :n],
     }
     out = []
-    for case, cond, sensor, back, pcfg in handover_points(cfg):
+    link_wanted = any(name in LINK_INDICATORS for name in indicators)
+    for case, cond, sensor, back, pcfg in handover_points(cfg, study):
         blackout = pcfg["loop"].get("blackout_s")
         gap_end = None if blackout is None else float(blackout[1])
         results = {v: experiment.run_closed(pcfg, v, sub, tuning) for v in study["variants"]}
         pointing = {v: r.pointing for v, r in results.items()}
-        per_run, _ = experiment.evaluate(sub["truth"], sub["t"], pointing, pcfg, gap_end)
+        per_run, errors = experiment.evaluate(sub["truth"], sub["t"], pointing, pcfg, gap_end)
         for v, r in results.items():
             ind = per_run[v]["radial"]
+            if link_wanted:
+                ind.update(link_per_run(errors[v]["radial"], sub["t"], pcfg))
             coarse = np.zeros_like(r.visible) if r.coarse is None else r.coarse
             ind["handovers"] = (np.diff(coarse.astype(int), axis=-1) == 1).sum(axis=-1) * 1.0
             ind["coarse_s"] = coarse.sum(axis=-1) * h
-            for name in HANDOVER_INDICATORS:
+            for name in indicators:
                 if name not in ind:
                     continue
                 x = np.asarray(ind[name], dtype=float) * evaluate.SCALE.get(name, 1.0)

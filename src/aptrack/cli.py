@@ -405,9 +405,13 @@ def _cmd_airborne(args: argparse.Namespace, cfg: dict) -> None:
 def _cmd_airborne_handover(args: argparse.Namespace, cfg: dict) -> None:
     from . import airborne_study, store
 
-    rows = airborne_study.run_handover(cfg, store.load_npz(args.measurements), args.tuning)
+    data = store.load_npz(args.measurements)
+    rows = airborne_study.run_handover(cfg, data, args.tuning)
     with atomic_path(args.out) as tmp:
         store.save_csv(tmp, rows)
+    matrix = airborne_study.run_matrix(cfg, data, args.tuning)
+    with atomic_path(args.matrix) as tmp:  # no airborne.matrix: a header-only file
+        store.save_csv(tmp, matrix, None if matrix else ["case", "condition", "tracker"])
 
 
 def _cmd_airborne_figure(args: argparse.Namespace, cfg: dict) -> None:
@@ -876,6 +880,7 @@ ARGUMENTS: dict[str, list[tuple[str, dict]]] = {
         ("--measurements", {**_REQ, "help": "measurements .npz (the camera's noise)"}),
         ("--tuning", {"help": "the tuning stage's CSV (for an option set to tuned)"}),
         ("--out", {**_REQ, "help": "CSV to write"}),
+        ("--matrix", {**_REQ, "help": "CSV of the every-tracker matrix (airborne.matrix)"}),
     ],
     "airborne-figure": [("--indicators", {"nargs": "+", "required": True}), ("--out", _PNG)],
     "tab1": [("--open", _REQ), ("--closed", _REQ), ("--out", _REQ)],

@@ -271,26 +271,13 @@ def _check_sensor(cfg: Mapping[str, Any]) -> None:
     except ValueError as err:
         key, _, problem = str(err).partition(" ")
         raise ConfigError(f"loop.{key}", problem) from None
+    matrix = (cfg.get("airborne") or {}).get("matrix")
+    if matrix:  # every variant may run in it: the baselines too
+        _check_window(cfg, "airborne.matrix", matrix, ("oracle", *cfg["variants"]), "variants")
     study = (cfg.get("airborne") or {}).get("handover")
     if not study:
         return
-    a = cfg["airborne"]
-    for i, cond in enumerate(study["conditions"]):
-        if cond != "still" and cond not in a["stabilisation"]:
-            raise ConfigError(
-                f"airborne.handover.conditions[{i}]",
-                f"{cond!r} is neither still nor a mode of airborne.stabilisation",
-            )
-    for i, v in enumerate(study["variants"]):
-        if v not in cfg["loop"]["variants"]:
-            raise ConfigError(f"airborne.handover.variants[{i}]", f"{v!r} is not in loop.variants")
-    if study["runs"] > cfg["monte_carlo"]["runs"]:
-        raise ConfigError("airborne.handover.runs", "more runs than monte_carlo.runs")
-    if study["duration_s"] > experiment_duration(cfg) * (1 + 1e-9):
-        raise ConfigError(
-            "airborne.handover.duration_s",
-            f"longer than Tab. 1's trajectory ({experiment_duration(cfg):g} s), which it runs on",
-        )
+    _check_window(cfg, "airborne.handover", study, cfg["loop"]["variants"], "loop.variants")
     for name, overrides in study["cases"].items():
         for key in overrides:
             if not key.startswith("loop."):
@@ -303,6 +290,28 @@ def _check_sensor(cfg: Mapping[str, Any]) -> None:
             twostage.options({k: point["loop"][k] for k in twostage.DEFAULTS if k in point["loop"]})
         except ValueError as err:
             raise ConfigError(f"airborne.handover.cases.{name}", str(err)) from None
+
+
+def _check_window(
+    cfg: Mapping[str, Any], where: str, study: Mapping[str, Any], known: Any, known_name: str
+) -> None:
+    """An airborne study's conditions, variants (among ``known``), runs and window."""
+    for i, cond in enumerate(study["conditions"]):
+        if cond != "still" and cond not in cfg["airborne"]["stabilisation"]:
+            raise ConfigError(
+                f"{where}.conditions[{i}]",
+                f"{cond!r} is neither still nor a mode of airborne.stabilisation",
+            )
+    for i, v in enumerate(study["variants"]):
+        if v not in known:
+            raise ConfigError(f"{where}.variants[{i}]", f"{v!r} is not in {known_name}")
+    if study["runs"] > cfg["monte_carlo"]["runs"]:
+        raise ConfigError(f"{where}.runs", "more runs than monte_carlo.runs")
+    if study["duration_s"] > experiment_duration(cfg) * (1 + 1e-9):
+        raise ConfigError(
+            f"{where}.duration_s",
+            f"longer than Tab. 1's trajectory ({experiment_duration(cfg):g} s), which it runs on",
+        )
 
 
 def _check_tuning(cfg: Mapping[str, Any]) -> None:
