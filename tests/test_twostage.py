@@ -338,3 +338,14 @@ def test_the_rate_memory_carries_the_switching_frames_set_point_at_its_rate():
 def test_the_coast_option_is_checked():
     with pytest.raises(ValueError, match="coast"):
         twostage.options({"coast": "hold"})
+
+
+def test_the_oracle_keeps_the_truth_through_a_blind_coast():
+    az, el = _path(frames=400)
+    kw = {"seed": 4, "elevation": el, "sensor": "two_stage", "blackout_s": [2.0, 4.0]}
+    rate, model = (loop.simulate(az, H, "oracle", coast=c, **kw) for c in ("rate", "model"))
+    np.testing.assert_array_equal(rate.pointing, model.pointing)
+    # Neither camera has the spot: the oracle keeps the gimbal (the coarse stage never drives
+    # after the acquisition) and its error stays the servo's own.
+    assert not rate.coarse[:, 20:].any()
+    assert np.abs(rate.error[..., 20:]).max() < 1e-3

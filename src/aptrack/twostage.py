@@ -88,6 +88,9 @@ tracker is given a fine measurement at it (the fine camera saw the spot L frames
     tracker keeps it and coasts on its own model for as long as neither camera sees the spot
     (the previous rule).
 
+  The oracle follows ``model`` either way: its set-point is the truth at every frame, so it has
+  no model to coast on and its coast is exact (it stays the servo's floor).
+
 The two counts make the rule hysteretic: a spot grazing the fine field's edge, in and out from
 frame to frame, neither counts up, so it does not make the gimbal chatter between the cameras.
 
@@ -345,8 +348,11 @@ class Sensor:
         first = rule.coarse & fed & (rule.count == 0) & (rule.to_fine > 0)
         fix_runs = fix.reshape(self.runs, A).all(axis=1)
         was_coarse = rule.coarse.copy()
-        coarse = rule.step(fed, None if self.opts["coast"] == "rate" else fix_runs)
-        if self.opts["coast"] == "rate":
+        # The oracle (no tracker) commands the truth at every frame: it has no model to coast
+        # on, so its coast is exact and the rate memory is not for it.
+        memory = self.opts["coast"] == "rate" and self.tracker is not None
+        coarse = rule.step(fed, None if memory else fix_runs)
+        if memory:
             # A switch without a fix: the rows' set-point of this frame, carried at its rate
             # until the coarse estimator has a centroid exposed after the switch.
             blind = np.repeat(coarse & ~was_coarse & ~fix_runs, A)
@@ -363,7 +369,7 @@ class Sensor:
         if not coarse.any():
             return angle, rate
         c_angle, c_rate = self.estimator.command((k + 0.5) * self.h)
-        if self.opts["coast"] == "rate":
+        if memory:
             # Rate memory where the estimator's state is older than the switch (or unset).
             mem = np.isfinite(self._memory) & ~(self.estimator.t >= self._memory_k * self.h)
             if mem.any():
