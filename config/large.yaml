@@ -168,7 +168,7 @@ airborne:  # the full moving-base matrix: every closed-loop variant, every stabi
     duration_s: 120.0  # the whole path: a spot lost by a single camera stays lost for the rest of it
     conditions: [still, inertial, feedforward, encoder]  # the still base and every mode on the aircraft
     variants: [rls_pf, kalman, kalman_tuned, rls_pf_plain, oracle]  # the paper's pair, the tuned baseline, the PF without its re-initiation (a resumed tracker with no gate of its own), the oracle
-    handbacks: [reinit, resume]  # as in config/config.yaml: the re-initialised default beside the resumed state
+    handbacks: [reinit, resume]  # the re-initialised default beside the resumed state, paired, for what the choice changes (config/config.yaml runs the default alone, for its time budget)
     cases:  # as in config/config.yaml, plus the plain start, a short blackout and a longer one
       plain: {}  # Tab. 1's own start (1 mrad offset, no blackout): the trackers on the whole path with and without the two-stage sensor
       offset: {loop.initial_offset: 1.5e-2}  # 21 mrad radial, inside the coarse field only
