@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 import snakemake.common.configfile
+from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version, validate
 
 from aptrack import config as aptrack_config
@@ -81,6 +82,11 @@ PACKAGE = (BASE / "src" / "aptrack").resolve()
 
 
 COMPILED = "data/compiled.csv"
+
+try:
+    ALL_CORES = workflow.cores
+except WorkflowError:  # no --cores (--rulegraph, --lint): no job runs, any count will do
+    ALL_CORES = 1
 
 
 def code(*entries, kernel=True):
@@ -884,7 +890,7 @@ rule cost:
         "report/cost.json",
     # Every core: the timings are taken with the machine to themselves (with another job
     # beside them they read 1.3-4 times higher); on a cluster the profile sets it back to 1.
-    threads: workflow.cores
+    threads: ALL_CORES
     params:
         cfg=sections("variants", "trackers", "frames", "scenario", "trajectories", "cost"),
     log:
