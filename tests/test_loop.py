@@ -12,7 +12,7 @@ import control
 import numpy as np
 import pytest
 
-from aptrack import loop
+from aptrack import gimbal, loop
 
 H = 0.02
 FREE = {  # the loop with nothing nonlinear: no gate, no start-up, no offset, no limits
@@ -148,7 +148,7 @@ def test_the_design_is_python_controls_bit_for_bit(h, bandwidth_hz, damping):
     )
     np.testing.assert_array_equal(d.plant.A, plant.A)
     np.testing.assert_array_equal(d.plant.B, plant.B)
-    poles = np.exp(loop._continuous_poles(d.wn, d.damping) * d.plant.dt)
+    poles = np.exp(gimbal._continuous_poles(d.wn, d.damping) * d.plant.dt)
     K = np.real(np.asarray(control.acker(plant.A, plant.B, poles))).ravel()
     np.testing.assert_array_equal(d.gains, K)
     assert np.allclose(np.sort_complex(np.linalg.eigvals(d.phi_cl)), np.sort_complex(poles))

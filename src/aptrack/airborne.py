@@ -68,17 +68,20 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import gimbal
 from .rng import Seed, run_seeds
 
 if TYPE_CHECKING:
     import control
 
-# python-control and the loop (which imports it) are imported where they are used: the config's
-# validation reads this module's platforms, and every job would otherwise pay for scipy.signal
-# and matplotlib at start-up.
+# python-control is imported where it is used: the config's validation reads this module's
+# platforms, and every job would otherwise pay for scipy.signal and matplotlib at start-up.
 
 #: The stabilisation modes (module docstring), the first the default.
 STABILISATION = ("inertial", "feedforward", "encoder")
+#: The airframe rate sensor's bandwidth for stabilisation="feedforward" (the loop's
+#: ``base_rate_bandwidth_hz``), Hz: an inertial unit's rate output is filtered to tens of Hz.
+BASE_RATE_BANDWIDTH_HZ = 50.0
 
 #: Built-in platforms, the same as the config's ``platforms`` section (a test checks they
 #: agree); the reasons for the levels are in config/config.yaml.
@@ -207,12 +210,11 @@ def paths(
     """
     import control
 
-    from . import loop
     if stabilisation not in STABILISATION:
         raise ValueError(
             f"stabilisation must be one of {list(STABILISATION)}, got {stabilisation!r}"
         )
-    d = loop.design(h, **{k: v for k, v in params.items() if k in loop.SERVO_KEYS})
+    d = gimbal.design(h, **{k: v for k, v in params.items() if k in gimbal.SERVO_KEYS})
     T, wn, zeta = d.time_constant_s, d.wn, d.damping
     kp, kv = T * wn**2, 2 * zeta * wn * T - 1
     s = control.tf("s")
@@ -225,7 +227,7 @@ def paths(
     else:
         jitter = drag
         if stabilisation == "feedforward":
-            bw = params.get("base_rate_bandwidth_hz", loop.DEFAULTS["base_rate_bandwidth_hz"])
+            bw = params.get("base_rate_bandwidth_hz", BASE_RATE_BANDWIDTH_HZ)
             wg = 2 * np.pi * float(bw)
             jitter = control.minreal(drag * (s / wg) / (1 + s / wg), verbose=False)
         frame = control.tf([0.0], [1.0])
@@ -283,11 +285,10 @@ def base_motion(
     **params
         The loop's servo keywords and ``base_rate_bandwidth_hz``; others are ignored.
     """
-    from . import loop
     p = spec(platform)
     tfs = paths(h, stabilisation, **params)
     duration = n_frames * h
-    rate = float(params.get("servo_rate_hz", loop.DEFAULTS["servo_rate_hz"]))
+    rate = float(params.get("servo_rate_hz", gimbal.DEFAULTS["servo_rate_hz"]))
     M = max(1, int(np.floor(f_max(p, h, rate) * duration)))
     f = np.arange(1, M + 1) / duration
     amp = np.sqrt(bin_variance(p, f, 1.0 / duration))
@@ -331,9 +332,8 @@ def los_rms(
     sqrt(sum |H|^2 S_b df) on the synthesis grid: what :func:`base_motion`'s ``jitter + frame``
     has on average; with ``f_min`` (Hz), the part of it at f > f_min only.
     """
-    from . import loop
     duration = n_frames * h
-    rate = float(params.get("servo_rate_hz", loop.DEFAULTS["servo_rate_hz"]))
+    rate = float(params.get("servo_rate_hz", gimbal.DEFAULTS["servo_rate_hz"]))
     M = max(1, int(np.floor(f_max(platform, h, rate) * duration)))
     f = np.arange(1, M + 1) / duration
     var = bin_variance(platform, f, 1.0 / duration)

@@ -103,7 +103,6 @@ stream (child 3 of the loop's root, whether or not the base moves), (axes, frame
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -424,33 +423,3 @@ def make(
         _centroids={},
         restarts=np.zeros(runs, dtype=np.int64),
     )
-
-
-def frame_cost_ratio(
-    method: str = "rls_pf",
-    runs: int = 100,
-    frames: int = 500,
-    h: float = 0.02,
-    repeats: int = 3,
-    **params: Any,
-) -> dict[str, float]:
-    """The whole loop's cost per frame (tracker included), single camera and two-stage, s.
-
-    Both run in this process on the same smooth two-axis path, runs and seed, alternating, the
-    smallest of ``repeats`` each (wall clock: a property of the machine, never written to data).
-    Returns ``single_s``, ``two_stage_s`` and their ``ratio``.
-    """
-    from . import loop
-
-    t = np.arange(frames) * h
-    az = np.broadcast_to(0.3 + 0.02 * np.sin(0.5 * t), (runs, frames))
-    el = np.broadcast_to(0.4 + 0.01 * np.cos(0.3 * t), (runs, frames))
-    best = {"single": np.inf, "two_stage": np.inf}
-    loop.simulate(az[:1, :20], h, method, seed=0, elevation=el[:1, :20])  # compile, warm up
-    for _ in range(repeats):
-        for sensor in best:
-            t0 = time.perf_counter()
-            loop.simulate(az, h, method, seed=0, elevation=el, sensor=sensor, **params)
-            best[sensor] = min(best[sensor], time.perf_counter() - t0)
-    one, two = best["single"] / frames, best["two_stage"] / frames
-    return {"single_s": one, "two_stage_s": two, "ratio": two / one}
