@@ -35,7 +35,8 @@ def with_faults(cfg: dict, faults: dict, runs: int = 30) -> dict:
     out["monte_carlo"]["runs"] = runs
     # The airborne study's still runs are Tab. 1's first ones: no more of them than there are.
     out["airborne"]["runs"] = min(out["airborne"]["runs"], runs)
-    out["airborne"]["handover"]["runs"] = min(out["airborne"]["handover"]["runs"], runs)
+    for study in ("handover", "matrix"):
+        out["airborne"][study]["runs"] = min(out["airborne"][study]["runs"], runs)
     return config.validate(out)
 
 
