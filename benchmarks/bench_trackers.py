@@ -284,7 +284,7 @@ def trajectory_costs(repeats: int) -> dict:
         z[name] = realmotion.measurements(data, full, name)["z"]
     rows: dict[str, list[float]] = {name: [] for name in z}
     for _ in range(repeats):
-        for r in speed.trajectory_costs(full, z):
+        for r in speed.trajectory_costs(full, z, repeats=1):
             rows[r["trajectory"]].append(r["ns_per_particle_step"])
     ref = next(iter(rows))
     return {name: {"ns": float(np.median(v)),

@@ -106,6 +106,7 @@ def trajectory_costs(
     steps: int = 3000,
     runs: int = 10,
     variant: str = "rls_pf",
+    repeats: int = 3,
 ) -> list[dict[str, Any]]:
     """The PF's batched cost per particle-step on each trajectory's own measurements.
 
@@ -119,6 +120,9 @@ def trajectory_costs(
         The part timed: the first ``runs`` runs, both axes, over the ``steps`` frames centred on
         the frame of the largest change of the measured rate (the hardest stretch, where
         rescues and re-initialisations, if any, happen).
+    repeats
+        Timings of that part, of which the median is reported: a single half-second timing on
+        this machine now and then reads up to half as much again as the next one.
 
     Returns
     -------
@@ -141,9 +145,12 @@ def trajectory_costs(
         lo = int(min(max(centre - k // 2, 0), T - k))
         part = np.ascontiguousarray(z[:runs, :, lo : lo + k])
         trackers.track(part[..., :20], h, method, seed=0, **params)  # compiled before timing
-        t0 = clock()
-        trackers.track(part, h, method, seed=0, **params)
-        dt = clock() - t0
+        times = []
+        for _ in range(repeats):
+            t0 = clock()
+            trackers.track(part, h, method, seed=0, **params)
+            times.append(clock() - t0)
+        dt = float(np.median(times))
         series_steps = part.shape[0] * part.shape[1] * k
         rows.append(
             {
