@@ -9,7 +9,10 @@ The clock is this process's CPU time (``time.process_time``), not the wall clock
 machine the wall clock also counts the time the process waits for a core, which says nothing of
 the code. What load still does (other processes' use of the shared caches and memory) it does to
 a figure and to its baseline alike, so every figure that has a goal is a pair measured in
-alternation, A B A B ..., and reported with the median of the per-repeat ratios.
+alternation, A B A B ..., and reported with the median of the per-repeat ratios. The figures
+with a goal in ns per particle-step ((b), its fault scenarios, (f), (j)) are medians of
+``--repeats`` timings (5): on this virtual machine one timing of a second or two now and then
+reads a third higher than the next, idle, and a median of two or three follows such outliers.
 
 (a) ``rls_pf`` per step at N = 1000 on one series, identification included, beside filterpy's
     ``KalmanFilter`` predict + update on the same data and model (the baseline to beat).
@@ -97,6 +100,13 @@ def long_series(T: int, runs: int, seed: int = 1) -> tuple[np.ndarray, float]:
 
 
 clock = time.process_time  # CPU time of this process (module docstring)
+
+
+def clock_of(fn) -> float:
+    """Seconds of one call of fn."""
+    t0 = clock()
+    fn()
+    return clock() - t0
 
 
 def median_time(fn, repeats: int) -> float:
@@ -444,20 +454,22 @@ def main(argv: list[str] | None = None) -> dict:
     zb, _ = series(2000, runs)
     t = paired_times({"numba": track_fn(zb, h), "numpy": track_fn(zb[:10], h, engine="numpy")},
                      1 if args.quick else 2)
-    fast = float(np.median(t["numba"])) / (zb.size * 1000)
+    # The figure with a goal on more timings than its slow reference (see the docstring).
+    more = [clock_of(track_fn(zb, h)) for _ in range(max(0, repeats - len(t["numba"])))]
+    fast = float(np.median(t["numba"] + more)) / (zb.size * 1000)
     ref = float(np.median(t["numpy"])) / (zb[:10].size * 1000)
     results["b"] = {"runs": runs, "numba_ns": fast * 1e9, "numpy_reference_ns": ref * 1e9,
                     "speedup": ref / fast}
     done("b")
-    results["b"]["faults"] = fault_costs(h, runs, few)
+    results["b"]["faults"] = fault_costs(h, runs, repeats)
     done("b faults")
-    results["f"] = stepped_costs(zb, h, few)
+    results["f"] = stepped_costs(zb, h, repeats)
     done("f")
     results["g"] = closed_loop_costs(zb, h, few)
     done("g")
     results["i"] = airborne_costs(h, runs, 200 if args.quick else 500, few)
     done("i")
-    results["j"] = trajectory_costs(1 if args.quick else 3)
+    results["j"] = trajectory_costs(repeats)
     done("j")
 
     # (c) scaling in N and in T.
