@@ -11,8 +11,10 @@ the code. What load still does (other processes' use of the shared caches and me
 a figure and to its baseline alike, so every figure that has a goal is a pair measured in
 alternation, A B A B ..., and reported with the median of the per-repeat ratios. The figures
 with a goal in ns per particle-step ((b), its fault scenarios, (f), (j)) are medians of
-``--repeats`` timings (5): on this virtual machine one timing of a second or two now and then
-reads a third higher than the next, idle, and a median of two or three follows such outliers.
+``--repeats`` timings (5), printed with the least of them: on this virtual machine one timing of
+a second or two now and then reads a third higher than the next, idle (the host's other load,
+which the guest's CPU clock cannot tell from its own), and a median of two or three follows such
+outliers; the least is the cost with the least of that interference.
 
 (a) ``rls_pf`` per step at N = 1000 on one series, identification included, beside filterpy's
     ``KalmanFilter`` predict + update on the same data and model (the baseline to beat).
@@ -231,6 +233,8 @@ def stepped_costs(z: np.ndarray, h: float, repeats: int) -> dict[str, float]:
     unit = z.size * 1000 / 1e9
     return {"runs": z.shape[0], "whole_series_ns": float(np.median(t["whole"])) / unit,
             "stepped_ns": float(np.median(t["stepped"])) / unit,
+            "whole_series_least_ns": min(t["whole"]) / unit,
+            "stepped_least_ns": min(t["stepped"]) / unit,
             "ratio_stepped_over_whole": median_ratio(t, "stepped", "whole")}
 
 
@@ -297,7 +301,7 @@ def trajectory_costs(repeats: int) -> dict:
         for r in speed.trajectory_costs(full, z, repeats=1):
             rows[r["trajectory"]].append(r["ns_per_particle_step"])
     ref = next(iter(rows))
-    return {name: {"ns": float(np.median(v)),
+    return {name: {"ns": float(np.median(v)), "least_ns": min(v),
                    "ratio_to_first": float(np.median(np.array(v) / np.array(rows[ref])))}
             for name, v in rows.items()} | {"first": ref}
 
@@ -457,8 +461,10 @@ def main(argv: list[str] | None = None) -> dict:
     # The figure with a goal on more timings than its slow reference (see the docstring).
     more = [clock_of(track_fn(zb, h)) for _ in range(max(0, repeats - len(t["numba"])))]
     fast = float(np.median(t["numba"] + more)) / (zb.size * 1000)
+    least = min(t["numba"] + more) / (zb.size * 1000)
     ref = float(np.median(t["numpy"])) / (zb[:10].size * 1000)
-    results["b"] = {"runs": runs, "numba_ns": fast * 1e9, "numpy_reference_ns": ref * 1e9,
+    results["b"] = {"runs": runs, "numba_ns": fast * 1e9, "numba_least_ns": least * 1e9,
+                    "numpy_reference_ns": ref * 1e9,
                     "speedup": ref / fast}
     done("b")
     results["b"]["faults"] = fault_costs(h, runs, repeats)
@@ -523,8 +529,9 @@ def report(r: dict) -> None:
     print(f"(a) one series, N = 1000: rls_pf {a['rls_pf_us_per_step']:.1f} us/step, filterpy "
           f"KalmanFilter {a['filterpy_kf_us_per_step']:.1f} us/step: ratio "
           f"{a['ratio_rls_pf_over_filterpy']:.2f} (goal <= 1.0)")
-    print(f"(b) batched R = {b['runs']} x N = 1000: {b['numba_ns']:.2f} ns/particle-step (goal "
-          f"<= 10); numpy reference {b['numpy_reference_ns']:.1f}: {b['speedup']:.1f}x")
+    print(f"(b) batched R = {b['runs']} x N = 1000: {b['numba_ns']:.2f} ns/particle-step (least "
+          f"{b['numba_least_ns']:.2f}; goal <= 10); numpy reference "
+          f"{b['numpy_reference_ns']:.1f}: {b['speedup']:.1f}x")
     fl = {k: v for k, v in b["faults"].items() if k != "frames"}
     faults = ", ".join(f"{k} {v['ns']:.2f} ({v['ratio_to_none']:.2f})" for k, v in fl.items())
     print(f"    on the fault scenarios, frames {b['faults']['frames']}, ns/particle-step (goal "
@@ -549,7 +556,8 @@ def report(r: dict) -> None:
           f"{e['warm_s']:.2f} (import + kalman only: {e['kalman_only_s']:.2f}){late}")
     f = r["f"]
     print(f"(f) R = {f['runs']} x N = 1000 stepped frame by frame: {f['stepped_ns']:.2f} "
-          f"ns/particle-step against {f['whole_series_ns']:.2f} whole-series: ratio "
+          f"ns/particle-step against {f['whole_series_ns']:.2f} whole-series (least "
+          f"{f['stepped_least_ns']:.2f} and {f['whole_series_least_ns']:.2f}): ratio "
           f"{f['ratio_stepped_over_whole']:.3f} (goal <= 10 ns for both)")
     g = r["g"]
     print(f"(g) closed loop, R = {g['runs']} x N = 1000, one axis: rls_pf "
@@ -561,9 +569,12 @@ def report(r: dict) -> None:
           f"{i['moving_s_per_frame'] * 1e3:.2f} ms/frame against {i['still_s_per_frame'] * 1e3:.2f}"
           f" still: ratio {i['ratio_moving_over_still']:.3f} (goal <= 1.3)")
     j = {k: v for k, v in r["j"].items() if k != "first"}
-    rows = ", ".join(f"{k} {v['ns']:.2f} ({v['ratio_to_first']:.2f})" for k, v in j.items())
-    print(f"(j) the PF on each trajectory (the report's figure), ns/particle-step (goal <= 10) "
-          f"and the ratio to {r['j']['first']}: {rows}")
+    rows = ", ".join(
+        f"{k} {v['ns']:.2f} (least {v['least_ns']:.2f}; {v['ratio_to_first']:.2f})"
+        for k, v in j.items()
+    )
+    print(f"(j) the PF on each trajectory (the report's figure), ns/particle-step (goal <= 10; "
+          f"the least of the repeats; the ratio to {r['j']['first']}): {rows}")
     report_baselines(r["h"])
     secs = ", ".join(f"{k} {v:.0f}" for k, v in r["sections_s"].items())
     print(f"sections, wall s: {secs}; total {r['total_s']:.0f} s, load average at the start "
