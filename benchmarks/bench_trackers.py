@@ -112,12 +112,7 @@ def clock_of(fn) -> float:
 
 
 def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = clock()
-        fn()
-        times.append(clock() - t0)
-    return float(np.median(times))
+    return float(np.median([clock_of(fn) for _ in range(repeats)]))
 
 
 def paired_times(fns: dict, repeats: int) -> dict[str, list[float]]:

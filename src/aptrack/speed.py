@@ -14,7 +14,7 @@ core, which is the machine's load, not the tracker's cost.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -25,6 +25,16 @@ from .config import frame_period
 _WORK = 20_000_000  # particle-steps per timing, at most (about 0.2 s)
 #: The clock of every figure here (module docstring).
 clock = time.process_time
+
+
+def median_seconds(call: Callable[[], Any], repeats: int) -> float:
+    """The median of ``repeats`` timings of ``call()``, s (:data:`clock`)."""
+    times = []
+    for _ in range(repeats):
+        t0 = clock()
+        call()
+        times.append(clock() - t0)
+    return float(np.median(times))
 
 
 def step_cost(
@@ -47,12 +57,10 @@ def step_cost(
     truth = 0.3 + 0.05 * np.sin(0.3 * t) + 0.02 * np.sin(0.7 * t + 1.0)
     z = truth + 2e-4 * np.random.default_rng(seed).standard_normal((runs, steps))
     trackers.track(z[:, :20], h, method, seed=seed, engine=engine, **params)
-    times = []
-    for _ in range(repeats):
-        t0 = clock()
-        trackers.track(z, h, method, seed=seed, engine=engine, **params)
-        times.append(clock() - t0)
-    return float(np.median(times)) / (steps * runs)
+    seconds = median_seconds(
+        lambda: trackers.track(z, h, method, seed=seed, engine=engine, **params), repeats
+    )
+    return seconds / (steps * runs)
 
 
 def cost_table(
@@ -145,12 +153,9 @@ def trajectory_costs(
         lo = int(min(max(centre - k // 2, 0), T - k))
         part = np.ascontiguousarray(z[:runs, :, lo : lo + k])
         trackers.track(part[..., :20], h, method, seed=0, **params)  # compiled before timing
-        times = []
-        for _ in range(repeats):
-            t0 = clock()
-            trackers.track(part, h, method, seed=0, **params)
-            times.append(clock() - t0)
-        dt = float(np.median(times))
+        dt = median_seconds(
+            lambda part=part: trackers.track(part, h, method, seed=0, **params), repeats
+        )
         series_steps = part.shape[0] * part.shape[1] * k
         rows.append(
             {
