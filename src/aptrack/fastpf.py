@@ -345,14 +345,19 @@ def _gather_jitter(
     x: np.ndarray, xs: np.ndarray, idx: np.ndarray, e: np.ndarray, L: np.ndarray, c: float
 ) -> None:
     """The resampled copies x[idx], moved by the regularisation kernel c L e_j."""
+    # L's entries and the rows in locals: LLVM cannot tell that the stores to xs leave L alone,
+    # and would load L again for every particle.
+    l00, l10, l11, l20, l21, l22 = L[0, 0], L[1, 0], L[1, 1], L[2, 0], L[2, 1], L[2, 2]
+    x0, x1, x2 = x[0], x[1], x[2]
+    y0, y1, y2 = xs[0], xs[1], xs[2]
     for j in range(idx.shape[0]):
         src = idx[j]
         e0 = c * e[3 * j]
         e1 = c * e[3 * j + 1]
         e2 = c * e[3 * j + 2]
-        xs[0, j] = x[0, src] + L[0, 0] * e0
-        xs[1, j] = x[1, src] + (L[1, 0] * e0 + L[1, 1] * e1)
-        xs[2, j] = x[2, src] + ((L[2, 0] * e0 + L[2, 1] * e1) + L[2, 2] * e2)
+        y0[j] = x0[src] + l00 * e0
+        y1[j] = x1[src] + (l10 * e0 + l11 * e1)
+        y2[j] = x2[src] + ((l20 * e0 + l21 * e1) + l22 * e2)
 
 
 @njit(cache=True, error_model="numpy")
