@@ -21,7 +21,7 @@ PIP := --disable-pip-version-check --no-input --quiet
 SMK := $(RUN) snakemake --config configfile=$(CONFIG)
 
 .PHONY: help report dry-run dag workflow-report test chromium bench lab venv cluster-venv \
-	cluster clean unlock-stale
+	cluster clean unlock-stale bytecode
 
 help: ## list the targets
 	@echo "usage: make TARGET [CONFIG=path/to/config.yaml] [CORES=N]"
@@ -33,7 +33,7 @@ help: ## list the targets
 # --scheduler greedy: the default ILP scheduler solves a linear program each time a job ends,
 # which on 150 short jobs costs tens of seconds of a core; with cores the only resource, the
 # greedy choice loses nothing.
-report: $(STAMP) unlock-stale ## run the pipeline: report/report.html
+report: $(STAMP) unlock-stale bytecode ## run the pipeline: report/report.html
 	$(RUN) snakemake --cores $(CORES) --scheduler greedy --rerun-incomplete --show-failed-logs \
 		--config configfile=$(CONFIG)
 
@@ -70,10 +70,16 @@ unlock-stale:
 
 # On every core (pytest-xdist): a file's tests stay on one worker, so a module's fixtures are
 # computed once (the tiny pipeline build, a session fixture, at most once per worker).
-test: $(STAMP) $(CLUSTERSTAMP) chromium ## pytest (browser and local-cluster tests included), ruff, lint
+test: $(STAMP) $(CLUSTERSTAMP) chromium bytecode ## pytest (browser and local-cluster tests included), ruff, lint
 	$(RUN) pytest -n auto --dist loadfile
 	$(RUN) ruff check .
 	$(RUN) snakemake --lint
+
+# The package's bytecode, written ahead: where PYTHONDONTWRITEBYTECODE is set (as on this
+# machine) Python never writes it, and each of a pipeline's ~140 jobs would compile the package's
+# source again (about 0.1 s of a core each). Only what changed is compiled again.
+bytecode: $(STAMP)
+	@$(BIN)/python -m compileall -q src
 
 # The browser test drives Debian's chromium (playwright cannot download its own browsers here);
 # installed with apt-get when missing. Without it the browser test fails, it does not skip.
@@ -138,7 +144,7 @@ cluster-venv: $(CLUSTERSTAMP) ## create .venv-cluster (.venv plus the executor p
 # Snakemake stays in the foreground until the last job ends: run it inside tmux or screen.
 # OVERLAY is merged over config/config.yaml (--configfile); SLURM passes site options (account,
 # partition, --sdm conda) through.
-cluster: $(CLUSTERSTAMP) unlock-stale ## the pipeline on SLURM: OVERLAY=config/large.yaml SLURM="..."
+cluster: $(CLUSTERSTAMP) unlock-stale bytecode ## the pipeline on SLURM: OVERLAY=config/large.yaml SLURM="..."
 	PATH="$(BIN):$$PATH" $(CLUSTER)/bin/snakemake --workflow-profile $(PROFILE) \
 		--configfile $(OVERLAY) --rerun-incomplete --show-failed-logs $(SLURM)
 

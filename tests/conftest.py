@@ -19,11 +19,15 @@ PIPELINE = ("Snakefile", "config", "captions", "notebooks", "src", "data/paper",
 
 
 def copy_pipeline(dest: Path, source: Path = REPO) -> Path:
-    """Copy the pipeline's files from ``source`` to ``dest`` (no caches); return ``dest``."""
+    """Copy the pipeline's files from ``source`` to ``dest``; return ``dest``.
+
+    Without numba's cache (its index and object files); with Python's bytecode, which the copy's
+    jobs would otherwise compile again each (``make bytecode``).
+    """
     for part in PIPELINE:
         src = source / part
         if src.is_dir():
-            shutil.copytree(src, dest / part, ignore=shutil.ignore_patterns("__pycache__"))
+            shutil.copytree(src, dest / part, ignore=shutil.ignore_patterns("*.nbi", "*.nbc"))
         else:
             (dest / part).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy(src, dest / part)

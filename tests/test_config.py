@@ -299,3 +299,21 @@ def test_the_hand_over_window_is_bounded_by_tab1s_trajectory(default_config):
     with pytest.raises(config.ConfigError) as exc:
         config.validate(cfg)
     assert exc.value.key == "airborne.handover.duration_s" and "120 s" in exc.value.problem
+
+
+def test_loading_the_config_imports_no_numerical_library():
+    # Every pipeline job loads the config at start-up: a check that pulls in scipy, numba,
+    # matplotlib or python-control makes every job pay for it (scipy.linalg alone ~0.25 s).
+    import subprocess
+    import sys
+
+    heavy = ("scipy", "numba", "matplotlib", "control", "filterpy", "skyfield")
+    code = (
+        "import sys\n"
+        "from aptrack import cli, config\n"
+        "config.load(config.DEFAULT_CONFIG)\n"
+        f"print(sorted({{m.split('.')[0] for m in sys.modules}} & set({heavy!r})))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "[]"

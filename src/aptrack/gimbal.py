@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
 #: The servo's keywords (the config's ``loop`` section has them), SI units, each with its reason.
@@ -115,6 +114,8 @@ def _zoh(a: NDArray, b: NDArray, dt: float) -> tuple[NDArray, NDArray]:
     """
     n, m = a.shape[0], b.shape[1]
     em = np.vstack((np.hstack((a, b)), np.zeros((m, n + m))))
+    import scipy.linalg  # here, not at the top: every config check imports this module
+
     ms = scipy.linalg.expm(dt * em)[:n, :]
     return ms[:, :n], ms[:, n:]
 
