@@ -21,6 +21,7 @@ from snakemake.utils import min_version, validate
 from aptrack import config as aptrack_config
 from aptrack import deps as aptrack_deps
 from aptrack import scheduling as aptrack_scheduling
+from aptrack import schemacache as aptrack_schemacache
 
 min_version("9.0")
 
@@ -65,7 +66,8 @@ except aptrack_config.ConfigError as err:
 # The jobs read the same files: told the hash of what was validated here, they skip doing it
 # again (before Snakemake's validate below, which fills in the schema's defaults).
 os.environ[aptrack_config.VALIDATED_ENV] = aptrack_config.config_hash(CFG)
-validate(CFG, str(BASE / "config" / "schema.yaml"))
+with aptrack_schemacache.schema_parsed_once():  # see the module: 1.2 s of each start
+    validate(CFG, str(BASE / "config" / "schema.yaml"))
 # The jobs find the config through the environment, not a param or an input: a rule reruns when
 # the sections it reads change (its ``cfg`` param), not when the file's path or another key does.
 os.environ["APTRACK_CONFIG"] = os.pathsep.join(CONFIG_FILES)

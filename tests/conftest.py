@@ -18,16 +18,19 @@ CONFIG = REPO / "config" / "config.yaml"
 PIPELINE = ("Snakefile", "config", "captions", "notebooks", "src", "data/paper", "envs")
 
 
-def copy_pipeline(dest: Path, source: Path = REPO) -> Path:
+def copy_pipeline(dest: Path, source: Path = REPO, numba_cache: bool = False) -> Path:
     """Copy the pipeline's files from ``source`` to ``dest``; return ``dest``.
 
-    Without numba's cache (its index and object files); with Python's bytecode, which the copy's
-    jobs would otherwise compile again each (``make bytecode``).
+    With Python's bytecode, which the copy's jobs would otherwise compile again each (``make
+    bytecode``); numba's cache (its index and object files) only if ``numba_cache``: a copy
+    keeps the sources' times, so that numba finds its entries valid and the copy's first run
+    skips the kernels' compile (a test edits a module to see what reruns, not to compile).
     """
+    skip = () if numba_cache else ("*.nbi", "*.nbc")
     for part in PIPELINE:
         src = source / part
         if src.is_dir():
-            shutil.copytree(src, dest / part, ignore=shutil.ignore_patterns("*.nbi", "*.nbc"))
+            shutil.copytree(src, dest / part, ignore=shutil.ignore_patterns(*skip))
         else:
             (dest / part).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy(src, dest / part)

@@ -291,7 +291,7 @@ EVERYTHING = {
 
 def test_code_change_reruns_the_stages_that_use_it(tmp_path, tiny_config_file):
     # A copy of the workflow, so that its package files can be edited without touching the repo.
-    copy = copy_pipeline(tmp_path / "repo")
+    copy = copy_pipeline(tmp_path / "repo", numba_cache=True)
     work = tmp_path / "work"
     work.mkdir()
 
