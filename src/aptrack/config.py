@@ -190,8 +190,11 @@ def _check_consistency(cfg: Mapping[str, Any]) -> None:
         (f"variants.{name}", v) for name, v in cfg["variants"].items()
     ]:
         check_bounds(cfg, where, params)
+    from . import trackers
+
     for name, spec in cfg["variants"].items():
-        check_declared(f"variants.{name}", spec)
+        declared = trackers.entry(spec["method"]).all_options()
+        check_declared(f"variants.{name}", spec, declared)
     _check_tuning(cfg)
     for name in ("rls_pf", "kalman"):
         if name not in cfg["variants"]:
@@ -376,11 +379,13 @@ def fault_variants(cfg: Mapping[str, Any]) -> dict[str, dict]:
 
 
 def _check_faults(cfg: Mapping[str, Any]) -> None:
+    from . import trackers
+
     for name, spec in fault_variants(cfg).items():
         where = f"faults.variants.{name}"
         if "method" not in spec:
             raise ConfigError(where, f"{name!r} is not a defined variant, so it needs a method")
-        check_declared(where, spec)
+        check_declared(where, spec, trackers.entry(spec["method"]).all_options())
         for key in sorted(k for k, v in spec.items() if v == "tuned"):
             raise ConfigError(
                 f"{where}.{key}", "'tuned' is not available under the fault scenarios"

@@ -13,7 +13,7 @@ import hashlib
 import json
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -85,11 +85,12 @@ def check_bounds(cfg: Mapping[str, Any], where: str, params: Mapping[str, Any]) 
         )
 
 
-def check_declared(where: str, spec: Mapping[str, Any]) -> None:
-    """A variant sets only options its tracker declares (the shared ones and its own)."""
-    from . import trackers  # here, not at the top: the plain parts need no tracker registry
+def check_declared(where: str, spec: Mapping[str, Any], declared: Collection[str]) -> None:
+    """A variant sets only options its tracker declares (``declared``: the shared and its own).
 
-    declared = trackers.entry(spec["method"]).all_options()
+    The caller names them (``trackers.entry(spec["method"]).all_options()``), so that this
+    module imports no tracker.
+    """
     for key in spec:
         if key != "method" and key not in declared:
             raise ConfigError(

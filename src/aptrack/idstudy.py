@@ -101,7 +101,7 @@ def check(cfg: Mapping[str, Any]) -> None:
         where = f"identification.variants.{name}"
         if "method" not in spec:
             raise ConfigError(where, f"{name!r} is not a defined variant, so it needs a method")
-        check_declared(where, spec)
+        check_declared(where, spec, trackers.entry(spec["method"]).all_options())
         for key in sorted(k for k, v in spec.items() if v == "tuned"):
             raise ConfigError(f"{where}.{key}", "'tuned' is not available in this study")
         if trackers.entry(spec["method"]).needs_truth:
